@@ -1,0 +1,87 @@
+"""Everything ``nfgen generate`` writes for one world, as a pure mapping name -> content."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+
+from nfgen.derive.codegen import layout, provenance
+from nfgen.derive.codegen.c.emit import RENORM_BLOCK, CNames, emit_c
+from nfgen.world import World
+
+
+def _fields(fields: tuple[layout.Field, ...]) -> list[dict]:
+    return [
+        {"name": f.name, "shape": list(f.shape), "unit": f.unit, "doc": f.doc} for f in fields
+    ]
+
+
+def manifest(world: World, files: dict[str, str | bytes], casadi_info: dict | None) -> str:
+    """``manifest.json``: the generated API in machine-readable form."""
+    precisions = {}
+    for precision in ("double", "float"):
+        names = CNames(world.name, precision)
+        precisions[precision] = {
+            "real": names.real,
+            "prefix": names.prefix,
+            "header": names.stem + ".h",
+            "source": names.stem + ".c",
+            "renorm_block": RENORM_BLOCK[precision],
+        }
+    doc = {
+        "generator": "nfgen",
+        "versions": provenance.versions(),
+        "derivation_sha256": provenance.derivation_sha256(),
+        "world": {
+            "name": world.name,
+            "source": world.source,
+            "sha256": world.source_sha256,
+            "n_obstacles": world.n_obstacles,
+            "obstacle_capacity": layout.capacity(world.n_obstacles),
+        },
+        "precisions": precisions,
+        "params": {"fields": _fields(layout.PARAM_FIELDS), "defaults": layout.param_values(world)},
+        "functions": [
+            {
+                "name": "eval",
+                "signature": "int {prefix}eval(const {prefix}params *prm, const real pose[3], "
+                "{prefix}eval_out *out)",
+                "args": [
+                    {"name": "prm", "kind": "in", "type": "{prefix}params"},
+                    {"name": "pose", "kind": "in", "shape": [3], "unit": "m, m, rad"},
+                    {"name": "out", "kind": "out", "type": "{prefix}eval_out"},
+                ],
+                "doc": "V, grad V, H(V), ||grad V|| and the controls u_new, u_ref at one pose",
+            },
+            {
+                "name": "params_check",
+                "signature": "int {prefix}params_check(const {prefix}params *prm)",
+                "args": [{"name": "prm", "kind": "in", "type": "{prefix}params"}],
+                "doc": "full O(N^2) validation of a parameter set; OK or ERR_PARAMS",
+            },
+        ],
+        "eval_out": {"fields": _fields(layout.OUT_FIELDS)},
+        "return_codes": [{"name": n, "value": v, "doc": d} for n, v, d in layout.RETURN_CODES],
+        "files": {
+            name: hashlib.sha256(data.encode() if isinstance(data, str) else data).hexdigest()
+            for name, data in sorted(files.items())
+        },
+    }
+    if casadi_info is not None:
+        doc["casadi"] = casadi_info
+    return json.dumps(doc, indent=2, sort_keys=False) + "\n"
+
+
+def generate_files(world: World, with_casadi: bool = True) -> dict[str, str | bytes]:
+    """All generated files for ``world``: C (double, float), CasADi functions, manifest."""
+    files: dict[str, str | bytes] = {}
+    files |= emit_c(world, "double")
+    files |= emit_c(world, "float")
+    casadi_info = None
+    if with_casadi:
+        from nfgen.derive.codegen.casadi.emit import emit_casadi
+
+        casadi_files, casadi_info = emit_casadi(world)
+        files |= casadi_files
+    files["manifest.json"] = manifest(world, files, casadi_info)
+    return files

@@ -1,0 +1,108 @@
+"""C99 printer for double and true single precision.
+
+SymPy's C99 printer with ``type_aliases={real: float32}`` already picks ``sinf`` and
+``F`` literals; this subclass adds what a 32-bit FPU needs and what speed needs: no
+``pow`` for integer or half-integer exponents (products, ``sqrt``), constants printed in
+the target precision (``0.333333343f``, never a double literal that promotes the
+expression), compact ternaries for ``Piecewise``, and local names for symbols.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+import sympy as sp
+from sympy.codegen.ast import float32, float64, real
+from sympy.printing.c import C99CodePrinter
+from sympy.printing.precedence import precedence
+
+Precision = Literal["double", "float"]
+
+
+class NfCPrinter(C99CodePrinter):
+    """Print SymPy expressions as C99 in the chosen precision."""
+
+    def __init__(self, precision: Precision, names: dict[sp.Symbol, str] | None = None) -> None:
+        ftype = float32 if precision == "float" else float64
+        super().__init__({"type_aliases": {real: ftype}})
+        self.precision = precision
+        self.names = names or {}
+
+    # -- constants -------------------------------------------------------------------
+    def _literal(self, value: float) -> str:
+        if self.precision == "float":
+            text = np.format_float_positional(np.float32(value), unique=True, trim="0")
+            if "e" not in text and "." not in text:
+                text += ".0"
+            if text.endswith("."):
+                text += "0"
+            return text + "f"
+        text = repr(float(value))
+        return text if ("." in text or "e" in text or "inf" in text) else text + ".0"
+
+    def _print_Float(self, expr: sp.Float) -> str:
+        return self._literal(float(expr))
+
+    def _print_Integer(self, expr: sp.Integer) -> str:
+        return self._literal(int(expr))
+
+    def _print_Rational(self, expr: sp.Rational) -> str:
+        return self._literal(float(expr))
+
+    def _print_Half(self, expr: sp.Rational) -> str:
+        return self._literal(0.5)
+
+    def _print_One(self, expr: sp.Expr) -> str:
+        return self._literal(1)
+
+    def _print_NegativeOne(self, expr: sp.Expr) -> str:
+        return self._literal(-1)
+
+    def _print_Zero(self, expr: sp.Expr) -> str:
+        return self._literal(0)
+
+    # -- symbols ---------------------------------------------------------------------
+    def _print_Symbol(self, expr: sp.Symbol) -> str:
+        return self.names.get(expr, expr.name)
+
+    # -- arithmetic ------------------------------------------------------------------
+    def _print_Pow(self, expr: sp.Pow) -> str:
+        base, exp = expr.base, expr.exp
+        prec = precedence(expr)
+        if exp.is_Integer and 1 < abs(int(exp)) <= 4:
+            b = self.parenthesize(base, prec)
+            prod = "*".join([b] * abs(int(exp)))
+            return f"({prod})" if exp > 0 else f"({self._literal(1)}/({prod}))"
+        if exp == -1:
+            return f"{self._literal(1)}/{self.parenthesize(base, prec)}"
+        if exp == sp.Rational(1, 2):
+            return f"{self._func('sqrt')}({self._print(base)})"
+        if exp == -sp.Rational(1, 2):
+            return f"{self._literal(1)}/{self._func('sqrt')}({self._print(base)})"
+        return f"{self._func('pow')}({self._print(base)}, {self._print(exp)})"
+
+    def _func(self, name: str) -> str:
+        return name + ("f" if self.precision == "float" else "")
+
+    def _print_Max(self, expr: sp.Max) -> str:
+        args = [self._print(a) for a in expr.args]
+        out = args[0]
+        for a in args[1:]:
+            out = f"{self._func('fmax')}({out}, {a})"
+        return out
+
+    def _print_Min(self, expr: sp.Min) -> str:
+        args = [self._print(a) for a in expr.args]
+        out = args[0]
+        for a in args[1:]:
+            out = f"{self._func('fmin')}({out}, {a})"
+        return out
+
+    def _print_Piecewise(self, expr: sp.Piecewise) -> str:
+        if expr.args[-1].cond != sp.true:
+            raise ValueError("Piecewise needs a final True branch to print as a ternary")
+        out = self._print(expr.args[-1].expr)
+        for e, c in reversed(expr.args[:-1]):
+            out = f"(({self._print(c)}) ? ({self._print(e)}) : ({out}))"
+        return out

@@ -1,0 +1,143 @@
+"""CasADi emitter: the stable blocks translated to SX, as serialized ``casadi.Function``s.
+
+The obstacle loop is unrolled over the world's N obstacles (SX has no loops); each
+iteration translates the same SymPy update block. The renormalisation uses
+floor(log2(m)) and 2^-e in place of C's ilogb/scalbn.
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+from pathlib import Path
+
+import casadi as ca
+import sympy as sp
+
+from nfgen.derive import stable
+from nfgen.derive.codegen import layout
+from nfgen.derive.codegen.c.emit import RENORM_BLOCK, derived_blocks
+from nfgen.derive.codegen.casadi.translate import SXTranslator
+from nfgen.derive.symbols import GAIN_NAMES, GAINS, GOAL, OBSTACLE, WORKSPACE, theta, x, y
+from nfgen.world import World
+
+INPUTS = ("pose", "goal", "workspace", "obstacle", "gains")
+OUTPUTS = ("V", "grad", "hess", "grad_norm", "u_new", "u_ref")
+
+
+def _run(block: stable.Block, env: dict[sp.Symbol, ca.SX]) -> dict[str, ca.SX]:
+    env = dict(env)
+    tr = SXTranslator(env)
+    for sym, expr in block.locals:
+        value = tr(expr)
+        env[sym] = value
+        tr.env[sym] = value  # a new symbol: no memoised entry can depend on it
+    return {name: tr(expr) for name, expr in block.outputs}
+
+
+def _renorm(state: list[ca.SX], e_total: ca.SX) -> tuple[list[ca.SX], ca.SX]:
+    m = state[0]
+    m = ca.fabs(m)
+    for s in state[1:]:
+        m = ca.fmax(m, ca.fabs(s))
+    ok = ca.logic_and(m > 0, m <= 1.7976931348623157e308)
+    e = ca.if_else(ok, ca.floor(ca.log(ca.if_else(ok, m, 1.0)) / math.log(2.0)), 0.0)
+    e = ca.fmin(ca.fmax(e, -1000.0), 1000.0)
+    sc = 2.0 ** (-e)
+    return [s * sc for s in state], e_total + e
+
+
+def build_eval(n: int) -> tuple[list[ca.SX], list[ca.SX]]:
+    """SX inputs (pose, goal, workspace, obstacle 3 x n, gains) and outputs of eval."""
+    pose, goal, ws = ca.SX.sym("pose", 3), ca.SX.sym("goal", 3), ca.SX.sym("workspace", 3)
+    obstacle, gains = ca.SX.sym("obstacle", 3, n), ca.SX.sym("gains", len(GAINS))
+    base: dict[sp.Symbol, ca.SX] = {x: pose[0], y: pose[1], theta: pose[2]}
+    base |= {s: goal[i] for i, s in enumerate(GOAL)}
+    base |= {s: ws[i] for i, s in enumerate(WORKSPACE)}
+    base |= {s: gains[i] for i, s in enumerate(GAINS)}
+    blocks = derived_blocks()
+
+    out = _run(blocks["workspace"], base)
+    state = [out[k] for k in stable.STATE_NAMES]
+    state, e_total = _renorm(state, ca.SX(0))
+    for i in range(n):
+        env = base | {s: obstacle[k, i] for k, s in enumerate(OBSTACLE)}
+        env |= dict(zip(stable.STATE, state, strict=True))
+        out = _run(blocks["obstacle"], env)
+        state = [out[k] for k in stable.STATE_NAMES]
+        if (i + 1) % RENORM_BLOCK["double"] == 0 or i == n - 1:
+            state, e_total = _renorm(state, e_total)
+
+    goal_out = _run(blocks["goal"], base)
+    env = base | {sp.Symbol(k, real=True): v for k, v in goal_out.items()}
+    env |= dict(zip(stable.STATE, state, strict=True))
+    env |= {stable.E_SCALE: e_total, stable.TINY: ca.SX(2.2250738585072014e-308)}
+    env |= {stable.LN2: ca.SX(math.log(2.0))}
+    head = _run(blocks["head"], env)
+    hess = ca.SX(3, 3)
+    for i in range(3):
+        for j in range(i, 3):
+            hess[i, j] = hess[j, i] = head[f"hess_{i}{j}"]
+    outputs = [
+        head["V"],
+        ca.vertcat(*(head[f"grad_{i}"] for i in range(3))),
+        hess,
+        head["grad_norm"],
+        ca.vertcat(head["u_new_v"], head["u_new_w"]),
+        ca.vertcat(head["u_ref_v"], head["u_ref_w"]),
+    ]
+    return [pose, goal, ws, obstacle, gains], outputs
+
+
+def world_inputs(world: World) -> list[ca.DM]:
+    """The world's parameters as DM values of the eval function's inputs 2..5."""
+    values = layout.param_values(world)
+    obstacle = ca.DM([[o.center[0], o.center[1], o.rho] for o in world.obstacles]).T
+    if world.n_obstacles == 0:
+        obstacle = ca.DM(3, 0)
+    gains = ca.DM([values[g] for g in GAIN_NAMES])
+    return [ca.DM(values["goal"]), ca.DM(values["workspace"]), obstacle, gains]
+
+
+def casadi_functions(world: World) -> dict[str, ca.Function]:
+    """``nf_<name>_eval`` (pose and parameters) and ``nf_<name>_eval_world`` (pose only)."""
+    ins, outs = build_eval(world.n_obstacles)
+    base = f"nf_{world.name}_eval"
+    f = ca.Function(base, ins, outs, list(INPUTS), list(OUTPUTS))
+    pose = ca.SX.sym("pose", 3)
+    bound = f(pose, *world_inputs(world))
+    g = ca.Function(base + "_world", [pose], list(bound), ["pose"], list(OUTPUTS))
+    return {base: f, base + "_world": g}
+
+
+def _serialized(fn: ca.Function) -> bytes:
+    # Function.save writes the file format Function.load reads (serialize() differs).
+    with tempfile.TemporaryDirectory(prefix="nfgen-casadi-") as tmp:
+        path = Path(tmp, "f.casadi")
+        fn.save(str(path))
+        return path.read_bytes()
+
+
+def emit_casadi(world: World) -> tuple[dict[str, bytes], dict]:
+    """Serialized functions ``{file name: bytes}`` and their description for the manifest."""
+    fns = casadi_functions(world)
+    files = {f"{name}.casadi": _serialized(fn) for name, fn in fns.items()}
+    info = {
+        "functions": [
+            {
+                "name": name,
+                "file": f"{name}.casadi",
+                "inputs": [
+                    {"name": fn.name_in(k), "shape": list(fn.size_in(k))} for k in range(fn.n_in())
+                ],
+                "outputs": [
+                    {"name": fn.name_out(k), "shape": list(fn.size_out(k))}
+                    for k in range(fn.n_out())
+                ],
+            }
+            for name, fn in fns.items()
+        ],
+        "gains_order": list(GAIN_NAMES),
+        "note": "no domain checks: outside the free space outputs are meaningless",
+    }
+    return files, info

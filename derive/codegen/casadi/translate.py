@@ -1,0 +1,121 @@
+"""Translate SymPy expressions into CasADi SX, node by node, sharing common subtrees.
+
+This is how CasADi functions are made from the one derivation: no second model is
+written by hand. Only the operations the derivation uses are supported; anything else
+raises, so that a new construct cannot silently mistranslate.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import casadi as ca
+import sympy as sp
+from sympy.codegen.cfunctions import log1p
+
+_UNARY = {
+    sp.exp: ca.exp,
+    sp.log: ca.log,
+    sp.sin: ca.sin,
+    sp.cos: ca.cos,
+    sp.tan: ca.tan,
+    sp.tanh: ca.tanh,
+    sp.Abs: ca.fabs,
+    log1p: ca.log1p,
+}
+
+
+class SXTranslator:
+    """Map SymPy expressions to SX given values for their free symbols."""
+
+    def __init__(self, env: Mapping[sp.Symbol, ca.SX]) -> None:
+        self.env = dict(env)
+        self._memo: dict[sp.Basic, ca.SX] = {}
+
+    def bind(self, sym: sp.Symbol, value: ca.SX) -> None:
+        self.env[sym] = value
+        self._memo.clear()  # a rebinding invalidates translations that used the symbol
+
+    def __call__(self, expr: sp.Basic) -> ca.SX:
+        hit = self._memo.get(expr)
+        if hit is not None:
+            return hit
+        out = self._translate(expr)
+        self._memo[expr] = out
+        return out
+
+    def _translate(self, e: sp.Basic) -> ca.SX:
+        if isinstance(e, sp.Symbol):
+            try:
+                return self.env[e]
+            except KeyError:
+                raise KeyError(f"no CasADi value bound for symbol {e}") from None
+        if e is sp.true:
+            return ca.SX(1)
+        if e is sp.false:
+            return ca.SX(0)
+        if e.is_Number:
+            return ca.SX(float(e))
+        if isinstance(e, sp.Piecewise):
+            out = self(e.args[-1].expr)
+            if e.args[-1].cond != sp.true:
+                raise ValueError("Piecewise needs a final True branch")
+            for branch in reversed(e.args[:-1]):
+                out = ca.if_else(self(branch.cond), self(branch.expr), out)
+            return out
+        args = [self(a) for a in e.args]
+        if isinstance(e, sp.Add):
+            out = args[0]
+            for a in args[1:]:
+                out = out + a
+            return out
+        if isinstance(e, sp.Mul):
+            out = args[0]
+            for a in args[1:]:
+                out = out * a
+            return out
+        if isinstance(e, sp.Pow):
+            base, exp = args
+            if e.exp == sp.Rational(1, 2):
+                return ca.sqrt(base)
+            if e.exp == -1:
+                return 1 / base
+            if e.exp.is_Integer and int(e.exp) > 0:
+                out = base
+                for _ in range(int(e.exp) - 1):
+                    out = out * base
+                return out
+            return base**exp
+        if e.func in _UNARY:
+            return _UNARY[e.func](args[0])
+        if isinstance(e, sp.Max):
+            out = args[0]
+            for a in args[1:]:
+                out = ca.fmax(out, a)
+            return out
+        if isinstance(e, sp.Min):
+            out = args[0]
+            for a in args[1:]:
+                out = ca.fmin(out, a)
+            return out
+        relational = {
+            sp.StrictGreaterThan: lambda a, b: a > b,
+            sp.GreaterThan: lambda a, b: a >= b,
+            sp.StrictLessThan: lambda a, b: a < b,
+            sp.LessThan: lambda a, b: a <= b,
+        }
+        if e.func in relational:
+            return relational[e.func](*args)
+        if isinstance(e, sp.And):
+            out = args[0]
+            for a in args[1:]:
+                out = ca.logic_and(out, a)
+            return out
+        if isinstance(e, sp.Or):
+            out = args[0]
+            for a in args[1:]:
+                out = ca.logic_or(out, a)
+            return out
+        if isinstance(e, sp.Not):
+            return ca.logic_not(args[0])
+        raise NotImplementedError(f"no CasADi translation for {type(e).__name__}: {e}")

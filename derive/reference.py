@@ -1,0 +1,192 @@
+"""The reference form of V, grad V and H(V) for a world with N obstacles.
+
+This is the form every backend is checked against. It follows eq. (4) literally and
+exploits the product structure of beta (eqs. 6, 13, 26) in the logarithmic-derivative
+form
+
+    grad beta = beta * S,         S = sum_i grad beta_i / beta_i
+    H(beta)   = beta * (T + S S^T), T = sum_i (H beta_i / beta_i - grad beta_i grad beta_i^T / beta_i^2)
+
+which is exact wherever every beta_i != 0 (the open free space) and linear in N. grad V
+and H(V) follow from the chain rule on V(C, beta), whose partial derivatives SymPy
+takes from eq. (4). Nothing here is tuned for floating point: it is meant to be
+evaluated at high precision (mpmath), where the cancellation near obstacle boundaries
+costs digits that 50-digit arithmetic can spare. Generated code uses the stable form of
+:mod:`nfgen.derive.stable` instead.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+
+import mpmath
+import sympy as sp
+
+from nfgen.derive import nf
+from nfgen.derive.program import Program
+from nfgen.derive.symbols import POSE, WORKSPACE, ParamLayout, obstacle_symbols, x, y
+from nfgen.errors import UsageError
+from nfgen.world import World
+
+# Scalar stand-ins for the chain rule on V(C, beta).
+_C, _B = sp.symbols("C beta", positive=True)
+
+
+def _v_partials() -> dict[str, sp.Expr]:
+    v = nf.navigation_function(_C, _B)
+    return {
+        "V": v,
+        "V_C": sp.diff(v, _C),
+        "V_B": sp.diff(v, _B),
+        "V_CC": sp.diff(v, _C, 2),
+        "V_CB": sp.diff(v, _C, _B),
+        "V_BB": sp.diff(v, _B, 2),
+    }
+
+
+def reference_program(n: int) -> Program:
+    """The reference straight-line program for ``n`` obstacles.
+
+    Outputs: ``V``, ``grad_0..2`` and ``hess_ij`` for ``0 <= i, j <= 2``; also
+    ``beta_min`` (the smallest of beta_0..beta_n), which is negative exactly where the
+    pose is outside the free space.
+    """
+    layout = ParamLayout(n)
+    prog = Program(inputs=POSE + layout.symbols)
+
+    # Attraction C, eq. (5), and its derivatives by SymPy.
+    c_expr = nf.attraction()
+    c = prog.let("C", c_expr)
+    dc = [prog.let(f"C_{v}", sp.diff(c_expr, v)) for v in POSE]
+    hc = [[None] * 3 for _ in range(3)]
+    for i in range(3):
+        for j in range(i, 3):
+            hc[i][j] = hc[j][i] = prog.let(f"C_{POSE[i]}{POSE[j]}", sp.diff(c_expr, POSE[i], POSE[j]))
+
+    # Obstacle functions beta_0 .. beta_n, eqs. (2)-(3); derivatives by SymPy.
+    funcs = [nf.workspace_function(*WORKSPACE)]
+    funcs += [nf.obstacle_function(*obstacle_symbols(i)) for i in range(1, n + 1)]
+    betas, s_terms, t_terms = [], {"x": [], "y": []}, {"xx": [], "xy": [], "yy": []}
+    for i, f in enumerate(funcs):
+        b = prog.let(f"beta_{i}", f)
+        betas.append(b)
+        fx, fy = sp.diff(f, x), sp.diff(f, y)
+        s_terms["x"].append(fx / b)
+        s_terms["y"].append(fy / b)
+        t_terms["xx"].append(sp.diff(f, x, x) / b - fx**2 / b**2)
+        t_terms["xy"].append(sp.diff(f, x, y) / b - fx * fy / b**2)
+        t_terms["yy"].append(sp.diff(f, y, y) / b - fy**2 / b**2)
+    beta = prog.let("beta", sp.Mul(*betas))
+    sx = prog.let("S_x", sp.Add(*s_terms["x"]))
+    sy = prog.let("S_y", sp.Add(*s_terms["y"]))
+    txx = prog.let("T_xx", sp.Add(*t_terms["xx"]))
+    txy = prog.let("T_xy", sp.Add(*t_terms["xy"]))
+    tyy = prog.let("T_yy", sp.Add(*t_terms["yy"]))
+    db = [beta * sx, beta * sy, sp.Integer(0)]
+    hb = sp.Matrix(
+        [
+            [beta * (txx + sx * sx), beta * (txy + sx * sy), 0],
+            [beta * (txy + sx * sy), beta * (tyy + sy * sy), 0],
+            [0, 0, 0],
+        ]
+    )
+
+    parts = _v_partials()
+    subs = {_C: c, _B: beta}
+    pv = {k: prog.let(k, e.xreplace(subs)) for k, e in parts.items()}
+    prog.outputs["V"] = pv["V"]
+    for i in range(3):
+        prog.outputs[f"grad_{i}"] = pv["V_C"] * dc[i] + pv["V_B"] * db[i]
+    for i in range(3):
+        for j in range(3):
+            prog.outputs[f"hess_{i}{j}"] = (
+                pv["V_C"] * hc[i][j]
+                + pv["V_B"] * hb[i, j]
+                + pv["V_CC"] * dc[i] * dc[j]
+                + pv["V_CB"] * (dc[i] * db[j] + db[i] * dc[j])
+                + pv["V_BB"] * db[i] * db[j]
+            )
+    prog.outputs["beta_min"] = sp.Min(*betas) if len(betas) > 1 else betas[0]
+    return prog
+
+
+OUTPUT_NAMES = ("V", *(f"grad_{i}" for i in range(3)), *(f"hess_{i}{j}" for i in range(3) for j in range(3)))
+
+
+def reference_expressions(n: int) -> dict[str, sp.Expr]:
+    """V, grad V and H(V) as plain SymPy expressions of pose and parameters (``n`` obstacles)."""
+    return reference_program(n).expanded(OUTPUT_NAMES)
+
+
+@dataclass(frozen=True)
+class ReferenceValue:
+    """V, grad V (3) and H(V) (3x3) at a pose, as mpmath numbers."""
+
+    pose: tuple[float, float, float]
+    V: mpmath.mpf
+    grad: tuple[mpmath.mpf, ...]
+    hessian: tuple[tuple[mpmath.mpf, ...], ...]
+    dps: int
+
+
+@lru_cache(maxsize=16)
+def _compiled(n: int):
+    prog = reference_program(n)
+    return prog.mpmath_function(("beta_min", *OUTPUT_NAMES)), prog
+
+
+def free_space_violation(world: World, pose: Sequence[float]) -> str | None:
+    """Why ``pose`` is not in the closed free space, or None if it is (float test)."""
+    px_, py_ = float(pose[0]), float(pose[1])
+    ws = world.workspace
+    if (px_ - ws.center[0]) ** 2 + (py_ - ws.center[1]) ** 2 > ws.radius**2:
+        return f"outside the workspace (radius {ws.radius:g} around {list(ws.center)})"
+    for i, o in enumerate(world.obstacles, start=1):
+        if (px_ - o.center[0]) ** 2 + (py_ - o.center[1]) ** 2 < o.rho**2:
+            return f"inside obstacle #{i} (centre {list(o.center)}, radius + margin {o.rho:g})"
+    return None
+
+
+def evaluate(world: World, pose: Sequence[float], dps: int = 50) -> ReferenceValue:
+    """Evaluate the reference form at ``pose`` with ``dps`` decimal digits.
+
+    Raises
+    ------
+    UsageError
+        If the pose is not finite, not in the free space, or exactly on a boundary
+        (where the logarithmic-derivative form is 0/0; V = 1 there).
+    """
+    if len(pose) != 3 or not all(math.isfinite(float(v)) for v in pose):
+        raise UsageError("--pose", f"pose {list(pose)} is not three finite numbers", "give X,Y,THETA")
+    why = free_space_violation(world, pose)
+    if why:
+        raise UsageError(
+            "--pose", f"pose {list(pose)} is {why}", "choose a pose in the free space"
+        )
+    fn, _ = _compiled(world.n_obstacles)
+    args = [*pose, *ParamLayout(world.n_obstacles).values(world)]
+    with mpmath.workdps(dps):
+        try:
+            vals = fn(*(mpmath.mpf(float(v)) for v in args))
+        except ZeroDivisionError:
+            raise UsageError(
+                "--pose",
+                f"pose {list(pose)} lies exactly on an obstacle or workspace boundary, where the "
+                "reference form is 0/0 (V = 1 there)",
+                "evaluate at a pose in the open free space, or use --backend c",
+            ) from None
+        beta_min = vals[0]
+        if beta_min < 0:  # float test above and exact test disagree only at a hair's width
+            raise UsageError("--pose", f"pose {list(pose)} is outside the free space", "move it")
+        out = vals[1:]
+        hess = tuple(tuple(+out[4 + 3 * i + j] for j in range(3)) for i in range(3))
+        return ReferenceValue(
+            pose=tuple(float(v) for v in pose),
+            V=+out[0],
+            grad=tuple(+v for v in out[1:4]),
+            hessian=hess,
+            dps=dps,
+        )

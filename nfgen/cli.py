@@ -1,0 +1,165 @@
+"""The ``nfgen`` command line: the user's interface and the scripting interface.
+
+Every command takes an optional world file (default: the bundled paper world) and
+``--json``. Exit codes: 0 ok, 1 a check failed, 2 bad input. Errors are one message that
+names the place and the fix, without a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import signal
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from nfgen.errors import EXIT_OK, NfgenError, UsageError, WorldError
+from nfgen.world import MAX_WORLD_BYTES, World, default_world, parse_world, world_name_from_filename
+
+Handler = Callable[[argparse.Namespace], int]
+_COMMANDS: dict[str, tuple[Callable[[argparse.ArgumentParser], None], Handler]] = {}
+
+
+def command(name: str, help_text: str):
+    """Register ``nfgen NAME``: the decorated function adds arguments and returns a handler."""
+
+    def deco(setup: Callable[[argparse.ArgumentParser], Handler]):
+        _COMMANDS[name] = (help_text, setup)
+        return setup
+
+    return deco
+
+
+# -- shared argument handling -------------------------------------------------------------
+
+
+def add_world_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "world",
+        nargs="?",
+        default=None,
+        help="world file (TOML); default: the bundled paper world",
+    )
+    p.add_argument("--json", action="store_true", help="print machine-readable JSON")
+
+
+def load_world(path: str | None, name: str | None = None) -> World:
+    """Read and validate a world file; None gives the bundled paper world."""
+    if path is None:
+        world = default_world()
+        if name:
+            from dataclasses import replace
+
+            from nfgen.world import check_name
+
+            world = replace(world, name=check_name(name))
+        return world
+    p = Path(path)
+    if not p.is_file():
+        raise WorldError(path, "world file not found", "give the path of an existing .toml file")
+    size = p.stat().st_size
+    if size > MAX_WORLD_BYTES:
+        raise WorldError(
+            path,
+            f"file is {size} bytes, more than the {MAX_WORLD_BYTES}-byte limit",
+            "a world file holds a few tables and at most 4096 obstacles; check it is the right file",
+        )
+    try:
+        data = p.read_bytes()
+    except OSError as exc:
+        raise WorldError(path, f"cannot be read ({exc.strerror})", "check the file's permissions") from None
+    return parse_world(data, source=path, name=name or world_name_from_filename(p.name))
+
+
+def parse_numbers(text: str, count: int, place: str, what: str) -> tuple[float, ...]:
+    parts = text.split(",")
+    try:
+        values = tuple(float(v) for v in parts)
+    except ValueError:
+        raise UsageError(place, f"{text!r} is not {count} comma-separated numbers", f"give {what}") from None
+    if len(values) != count:
+        raise UsageError(place, f"{text!r} has {len(values)} numbers, expected {count}", f"give {what}")
+    if not all(v == v and abs(v) != float("inf") for v in values):
+        raise UsageError(place, f"{text!r} contains NaN or Inf", f"give {what} as finite numbers")
+    return values
+
+
+def emit(args: argparse.Namespace, payload: object, text: str) -> None:
+    """Print ``payload`` as JSON with --json, else the human-readable ``text``."""
+    if getattr(args, "json", False):
+        print(json.dumps(payload, indent=2, allow_nan=False))
+    else:
+        print(text)
+
+
+# -- main --------------------------------------------------------------------------------
+
+
+def build_parser() -> argparse.ArgumentParser:
+    _import_commands()
+    parser = argparse.ArgumentParser(
+        prog="nfgen",
+        description="Navigation-function control of differential-drive robots: derive, verify, "
+        "generate C and CasADi, simulate.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name, (help_text, setup) in _COMMANDS.items():
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        p.set_defaults(handler=setup(p))
+    return parser
+
+
+def _import_commands() -> None:
+    # Command modules register themselves through @command when imported.
+    from nfgen import commands  # noqa: F401
+
+
+def _terminate(signum: int, frame: object) -> None:
+    # Turn SIGTERM into an exception so that temporary output is cleaned up on the way out.
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
+_NUMBER_LIST = re.compile(r"^-[0-9.]")
+
+
+def _attach_negative_values(argv: list[str]) -> list[str]:
+    """Let ``--pose -2,-0.48,1.5`` through: argparse would take '-2,...' for an option."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        tok = argv[i]
+        if tok.startswith("--") and "=" not in tok and i + 1 < len(argv):
+            nxt = argv[i + 1]
+            if _NUMBER_LIST.match(nxt):
+                out.append(f"{tok}={nxt}")
+                i += 2
+                continue
+        out.append(tok)
+        i += 1
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    signal.signal(signal.SIGTERM, _terminate)
+    parser = build_parser()
+    args = parser.parse_args(_attach_negative_values(list(sys.argv[1:] if argv is None else argv)))
+    try:
+        return int(args.handler(args) or EXIT_OK)
+    except NfgenError as err:
+        if getattr(args, "json", False):
+            print(json.dumps({"error": err.as_json()}, indent=2))
+        print(f"nfgen {args.command}: error: {err.message}", file=sys.stderr)
+        return err.exit_code
+    except KeyboardInterrupt:
+        print(f"nfgen {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_OK
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

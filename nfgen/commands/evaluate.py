@@ -1,0 +1,98 @@
+"""``nfgen eval``: V, grad V and H(V) at one pose, through any backend."""
+
+from __future__ import annotations
+
+import argparse
+
+import mpmath
+
+from nfgen.cli import add_world_argument, command, emit, load_world, parse_numbers
+from nfgen.derive.codegen.layout import RETURN_CODES
+from nfgen.errors import UsageError
+
+BACKENDS = ("sympy", "c", "c-float", "casadi")
+
+
+def evaluate_backend(world, pose: tuple[float, float, float], backend: str, dps: int = 50) -> dict:
+    """Outputs at ``pose`` as plain floats (plus exact digits for the sympy reference)."""
+    if backend == "sympy":
+        from nfgen.derive.reference import evaluate
+
+        ref = evaluate(world, pose, dps=dps)
+        with mpmath.workdps(dps):
+            digits = {
+                "V": mpmath.nstr(ref.V, dps),
+                "grad": [mpmath.nstr(v, dps) for v in ref.grad],
+                "hessian": [[mpmath.nstr(v, dps) for v in row] for row in ref.hessian],
+            }
+        return {
+            "V": float(ref.V),
+            "grad": [float(v) for v in ref.grad],
+            "hessian": [[float(v) for v in row] for row in ref.hessian],
+            "dps": dps,
+            "digits": digits,
+        }
+    if backend in ("c", "c-float"):
+        from nfgen.runtime.bindings import NfLibrary
+
+        lib = NfLibrary(world, "float" if backend == "c-float" else "double")
+        code, out = lib.evaluate(pose)
+        if code != 0:
+            name, _, doc = next(c for c in RETURN_CODES if c[1] == code)
+            raise UsageError("--pose", f"pose {list(pose)}: {backend} returned {name} ({doc})",
+                             "choose a pose in the free space")
+        return {
+            "V": out["V"],
+            "grad": out["grad"],
+            "hessian": out["hess"],
+            "grad_norm": out["grad_norm"],
+            "u_new": out["u_new"],
+            "u_ref": out["u_ref"],
+        }
+    from nfgen.derive.codegen.casadi.emit import casadi_functions
+    from nfgen.derive.reference import free_space_violation
+
+    why = free_space_violation(world, pose)
+    if why:
+        raise UsageError("--pose", f"pose {list(pose)} is {why}", "choose a pose in the free space")
+    fn = casadi_functions(world)[f"nf_{world.name}_eval_world"]
+    res = fn(pose=list(pose))
+    return {
+        "V": float(res["V"]),
+        "grad": [float(v) for v in res["grad"].full().ravel()],
+        "hessian": res["hess"].full().tolist(),
+        "grad_norm": float(res["grad_norm"]),
+        "u_new": [float(v) for v in res["u_new"].full().ravel()],
+        "u_ref": [float(v) for v in res["u_ref"].full().ravel()],
+    }
+
+
+@command("eval", "V, grad V and H(V) at a pose (reference: SymPy expressions in mpmath)")
+def setup(p: argparse.ArgumentParser):
+    add_world_argument(p)
+    p.add_argument("--pose", required=True, metavar="X,Y,TH", help="pose [m, m, rad]")
+    p.add_argument("--backend", choices=BACKENDS, default="sympy",
+                   help="sympy: high-precision reference (default); c, c-float: generated C "
+                   "compiled on the fly; casadi: generated CasADi function")
+    p.add_argument("--dps", type=int, default=50, help="decimal digits of the reference (>= 30)")
+    p.add_argument("--name", help="world name (C prefix); default from the file name")
+    return run
+
+
+def run(args: argparse.Namespace) -> int:
+    world = load_world(args.world, args.name)
+    pose = parse_numbers(args.pose, 3, "--pose", "X,Y,THETA, e.g. --pose -2,-0.48,1.5")
+    if args.dps < 30:
+        raise UsageError("--dps", f"{args.dps} digits is too few for a reference", "use --dps 30 or more")
+    result = {"pose": list(pose), "backend": args.backend, "world": world.name}
+    result |= evaluate_backend(world, pose, args.backend, args.dps)
+    lines = [f"world {world.name}, pose {list(pose)}, backend {args.backend}"]
+    lines.append(f"V      = {result['V']!r}")
+    lines.append("grad V = [" + ", ".join(repr(v) for v in result["grad"]) + "]")
+    lines.append("H(V)   = [" + ",\n          ".join(
+        "[" + ", ".join(f"{v: .17g}" for v in row) + "]" for row in result["hessian"]) + "]")
+    for key in ("u_new", "u_ref"):
+        if key in result:
+            lines.append(f"{key}  = [v, omega] = {result[key]}")
+    emit(args, result, "\n".join(lines))
+    return 0

@@ -1,0 +1,79 @@
+"""``nfgen generate``: C (double, float), CasADi functions and manifest, written atomically."""
+
+from __future__ import annotations
+
+import argparse
+import difflib
+from pathlib import Path
+
+from nfgen.cli import add_world_argument, command, emit, load_world
+from nfgen.errors import CheckFailed, UsageError
+from nfgen.fsio import replace_directory
+
+
+def _text(data: str | bytes) -> list[str] | None:
+    try:
+        return (data if isinstance(data, str) else data.decode()).splitlines(keepends=True)
+    except UnicodeDecodeError:
+        return None
+
+
+def compare_tree(expected: dict[str, str | bytes], directory: Path) -> list[str]:
+    """Differences between generated files and a directory (a unified diff per text file)."""
+    problems: list[str] = []
+    present = {p.name for p in directory.iterdir() if p.is_file()} if directory.is_dir() else set()
+    for name in sorted(set(expected) | present):
+        path = directory / name
+        if name not in present:
+            problems.append(f"missing: {path}")
+            continue
+        if name not in expected:
+            problems.append(f"not generated (stale file): {path}")
+            continue
+        want = expected[name]
+        want_bytes = want.encode() if isinstance(want, str) else want
+        have = path.read_bytes()
+        if have == want_bytes:
+            continue
+        a, b = _text(have), _text(want_bytes)
+        if a is None or b is None:
+            problems.append(f"differs (binary): {path}")
+        else:
+            diff = difflib.unified_diff(a, b, fromfile=str(path), tofile=f"{name} (regenerated)", n=2)
+            problems.append("".join(list(diff)[:200]))
+    return problems
+
+
+@command("generate", "emit C (double and float), CasADi functions and manifest.json")
+def setup(p: argparse.ArgumentParser):
+    add_world_argument(p)
+    p.add_argument("--out", metavar="DIR", help="output directory (default: generated/NAME)")
+    p.add_argument("--name", help="world name, used as C prefix nf_NAME_ (default: file name)")
+    p.add_argument("--check", action="store_true",
+                   help="regenerate in memory and compare with DIR; exit 1 with a diff if stale")
+    return run
+
+
+def run(args: argparse.Namespace) -> int:
+    from nfgen.derive.codegen.bundle import generate_files
+
+    world = load_world(args.world, args.name)
+    out = Path(args.out) if args.out else Path("generated") / world.name
+    if out.exists() and not out.is_dir():
+        raise UsageError("--out", f"{out} exists and is not a directory", "give a directory path")
+    files = generate_files(world)
+    if args.check:
+        problems = compare_tree(files, out)
+        payload = {"world": world.name, "directory": str(out), "up_to_date": not problems,
+                   "problems": problems}
+        if problems:
+            emit(args, payload, "\n".join(problems))
+            raise CheckFailed(
+                str(out), f"{len(problems)} generated file(s) are stale",
+                f"run: nfgen generate {args.world or ''} --out {out}".replace("  ", " "))
+        emit(args, payload, f"{out}: up to date ({len(files)} files)")
+        return 0
+    replace_directory(out, files)
+    payload = {"world": world.name, "directory": str(out), "files": sorted(files)}
+    emit(args, payload, f"wrote {len(files)} files to {out}: " + ", ".join(sorted(files)))
+    return 0
