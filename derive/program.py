@@ -62,5 +62,5 @@ class Program:
         import mpmath
 
         namespace: dict = {name: getattr(mpmath, name) for name in dir(mpmath)}
-        exec(compile("\n".join(lines), "<nfgen-program>", "exec"), namespace)  # noqa: S102
+        exec(compile("\n".join(lines), "<nfgen-program>", "exec"), namespace)
         return namespace["_f"]

@@ -5,7 +5,8 @@ exploits the product structure of beta (eqs. 6, 13, 26) in the logarithmic-deriv
 form
 
     grad beta = beta * S,         S = sum_i grad beta_i / beta_i
-    H(beta)   = beta * (T + S S^T), T = sum_i (H beta_i / beta_i - grad beta_i grad beta_i^T / beta_i^2)
+    H(beta)   = beta * (T + S S^T),
+    T = sum_i (H beta_i / beta_i - grad beta_i grad beta_i^T / beta_i^2)
 
 which is exact wherever every beta_i != 0 (the open free space) and linear in N. grad V
 and H(V) follow from the chain rule on V(C, beta), whose partial derivatives SymPy
@@ -24,10 +25,10 @@ from functools import lru_cache
 
 import mpmath
 import sympy as sp
-
 from nfgen.derive import nf
 from nfgen.derive.program import Program
-from nfgen.derive.symbols import POSE, WORKSPACE, ParamLayout, obstacle_symbols, x, y
+from nfgen.derive.symbols import POSE, WORKSPACE, ParamLayout, kappa, obstacle_symbols, x, y
+
 from nfgen.errors import UsageError
 from nfgen.world import World
 
@@ -36,8 +37,28 @@ _C, _B = sp.symbols("C beta", positive=True)
 
 
 def _v_partials() -> dict[str, sp.Expr]:
-    v = nf.navigation_function(_C, _B)
+    """V(C, beta) of eq. (4) and its partial derivatives, in a form regular at C = 0.
+
+    SymPy's own derivatives carry C^kappa / C, which is 0/0 at the goal; these are the
+    same functions with the powers of C combined (for kappa >= 1 every exponent of C is
+    >= 0). :func:`partials_residual` proves them equal to SymPy's differentiation.
+    """
+    c, b, k = _C, _B, kappa
+    d = c**k + b
     return {
+        "V": c * d ** (-1 / k),
+        "V_C": d ** (-1 / k) - c**k * d ** (-1 / k - 1),
+        "V_B": -(c / k) * d ** (-1 / k - 1),
+        "V_CC": -(k + 1) * c ** (k - 1) * b * d ** (-1 / k - 2),
+        "V_CB": -(1 / k) * d ** (-1 / k - 1) + (1 + 1 / k) * c**k * d ** (-1 / k - 2),
+        "V_BB": (c / k) * (1 / k + 1) * d ** (-1 / k - 2),
+    }
+
+
+def partials_residual() -> dict[str, sp.Expr]:
+    """Regular partials minus SymPy's differentiation of eq. (4): all zero."""
+    v = nf.navigation_function(_C, _B)
+    sympy_form = {
         "V": v,
         "V_C": sp.diff(v, _C),
         "V_B": sp.diff(v, _B),
@@ -45,6 +66,8 @@ def _v_partials() -> dict[str, sp.Expr]:
         "V_CB": sp.diff(v, _C, _B),
         "V_BB": sp.diff(v, _B, 2),
     }
+    ours = _v_partials()
+    return {k: sp.simplify(sp.powsimp(ours[k] - sympy_form[k], force=True)) for k in ours}
 
 
 def reference_program(n: int) -> Program:
@@ -64,7 +87,9 @@ def reference_program(n: int) -> Program:
     hc = [[None] * 3 for _ in range(3)]
     for i in range(3):
         for j in range(i, 3):
-            hc[i][j] = hc[j][i] = prog.let(f"C_{POSE[i]}{POSE[j]}", sp.diff(c_expr, POSE[i], POSE[j]))
+            hc[i][j] = hc[j][i] = prog.let(
+                f"C_{POSE[i]}{POSE[j]}", sp.diff(c_expr, POSE[i], POSE[j])
+            )
 
     # Obstacle functions beta_0 .. beta_n, eqs. (2)-(3); derivatives by SymPy.
     funcs = [nf.workspace_function(*WORKSPACE)]
@@ -109,11 +134,15 @@ def reference_program(n: int) -> Program:
                 + pv["V_CB"] * (dc[i] * db[j] + db[i] * dc[j])
                 + pv["V_BB"] * db[i] * db[j]
             )
-    prog.outputs["beta_min"] = sp.Min(*betas) if len(betas) > 1 else betas[0]
+    prog.outputs["beta_min"] = sp.Min(*betas, evaluate=False) if len(betas) > 1 else betas[0]
     return prog
 
 
-OUTPUT_NAMES = ("V", *(f"grad_{i}" for i in range(3)), *(f"hess_{i}{j}" for i in range(3) for j in range(3)))
+OUTPUT_NAMES = (
+    "V",
+    *(f"grad_{i}" for i in range(3)),
+    *(f"hess_{i}{j}" for i in range(3) for j in range(3)),
+)
 
 
 def reference_expressions(n: int) -> dict[str, sp.Expr]:
@@ -160,12 +189,12 @@ def evaluate(world: World, pose: Sequence[float], dps: int = 50) -> ReferenceVal
         (where the logarithmic-derivative form is 0/0; V = 1 there).
     """
     if len(pose) != 3 or not all(math.isfinite(float(v)) for v in pose):
-        raise UsageError("--pose", f"pose {list(pose)} is not three finite numbers", "give X,Y,THETA")
+        raise UsageError(
+            "--pose", f"pose {list(pose)} is not three finite numbers", "give X,Y,THETA"
+        )
     why = free_space_violation(world, pose)
     if why:
-        raise UsageError(
-            "--pose", f"pose {list(pose)} is {why}", "choose a pose in the free space"
-        )
+        raise UsageError("--pose", f"pose {list(pose)} is {why}", "choose a pose in the free space")
     fn, _ = _compiled(world.n_obstacles)
     args = [*pose, *ParamLayout(world.n_obstacles).values(world)]
     with mpmath.workdps(dps):

@@ -39,8 +39,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import sympy as sp
-from sympy.codegen.cfunctions import log1p
-
 from nfgen.derive import nf
 from nfgen.derive.symbols import (
     OBSTACLE,
@@ -58,6 +56,7 @@ from nfgen.derive.symbols import (
     x,
     y,
 )
+from sympy.codegen.cfunctions import log1p
 
 TINY = sp.Symbol("TINY", positive=True)
 LN2 = sp.Symbol("LN2", positive=True)
@@ -65,7 +64,21 @@ LN2 = sp.Symbol("LN2", positive=True)
 STATE = sp.symbols("P G_x G_y H_xx H_xy H_yy", real=True)
 E_SCALE = sp.Symbol("E", real=True)
 #: Names of the head's inputs taken from the goal block.
-GOAL_OUTPUTS = ("C", "C_x", "C_y", "C_t", "C_xx", "C_xy", "C_xt", "C_yy", "C_yt", "C_tt", "nq", "cth", "sth")
+GOAL_OUTPUTS = (
+    "C",
+    "C_x",
+    "C_y",
+    "C_t",
+    "C_xx",
+    "C_xy",
+    "C_xt",
+    "C_yy",
+    "C_yt",
+    "C_tt",
+    "nq",
+    "cth",
+    "sth",
+)
 
 
 @dataclass(frozen=True)
@@ -135,7 +148,14 @@ STATE_NAMES = ("P", "G_x", "G_y", "H_xx", "H_xy", "H_yy")
 
 
 def _factor_derivatives(f: sp.Expr, dx: sp.Symbol, dy: sp.Symbol) -> tuple[sp.Expr, ...]:
-    return (f, sp.diff(f, dx), sp.diff(f, dy), sp.diff(f, dx, 2), sp.diff(f, dx, dy), sp.diff(f, dy, 2))
+    return (
+        f,
+        sp.diff(f, dx),
+        sp.diff(f, dy),
+        sp.diff(f, dx, 2),
+        sp.diff(f, dx, dy),
+        sp.diff(f, dy, 2),
+    )
 
 
 def workspace_block() -> Block:

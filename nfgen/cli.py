@@ -65,12 +65,15 @@ def load_world(path: str | None, name: str | None = None) -> World:
         raise WorldError(
             path,
             f"file is {size} bytes, more than the {MAX_WORLD_BYTES}-byte limit",
-            "a world file holds a few tables and at most 4096 obstacles; check it is the right file",
+            "a world file holds a few tables and at most 4096 obstacles; check it is the "
+            "right file",
         )
     try:
         data = p.read_bytes()
     except OSError as exc:
-        raise WorldError(path, f"cannot be read ({exc.strerror})", "check the file's permissions") from None
+        raise WorldError(
+            path, f"cannot be read ({exc.strerror})", "check the file's permissions"
+        ) from None
     return parse_world(data, source=path, name=name or world_name_from_filename(p.name))
 
 
@@ -79,9 +82,13 @@ def parse_numbers(text: str, count: int, place: str, what: str) -> tuple[float, 
     try:
         values = tuple(float(v) for v in parts)
     except ValueError:
-        raise UsageError(place, f"{text!r} is not {count} comma-separated numbers", f"give {what}") from None
+        raise UsageError(
+            place, f"{text!r} is not {count} comma-separated numbers", f"give {what}"
+        ) from None
     if len(values) != count:
-        raise UsageError(place, f"{text!r} has {len(values)} numbers, expected {count}", f"give {what}")
+        raise UsageError(
+            place, f"{text!r} has {len(values)} numbers, expected {count}", f"give {what}"
+        )
     if not all(v == v and abs(v) != float("inf") for v in values):
         raise UsageError(place, f"{text!r} contains NaN or Inf", f"give {what} as finite numbers")
     return values
@@ -159,7 +166,3 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return EXIT_OK
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

@@ -260,7 +260,7 @@ def _build(doc: dict, source: str, name: str) -> World:
     obstacles = []
     n = len(raw_obstacles)
     for i, raw in enumerate(raw_obstacles, start=1):
-        where = f"obstacle #{i} of {n}"
+        where = f"#{i} of {n}"
         vals = _values(raw, "obstacle", source, where=where)
         radius = _positive(vals, "radius", "obstacle", source, where=where)
         margin = vals.get("margin", 0.0)
@@ -381,7 +381,9 @@ def _positive(vals: dict, key: str, table: str, source: str, where: str = "") ->
     value = vals[key]
     if value <= 0:
         place = f"{source}: [[{table}]] {where}: {key}" if where else f"{source}: [{table}].{key}"
-        raise WorldError(place, f"must be > 0, got {value!r}", _HINT.get(key, f"set a positive {key}"))
+        raise WorldError(
+            place, f"must be > 0, got {value!r}", _HINT.get(key, f"set a positive {key}")
+        )
     return value
 
 
@@ -434,7 +436,8 @@ def _check_geometry(world: World) -> None:
                 dij = float(d[hits[0][0], j])
                 verb = "touches" if math.isclose(dij, rho[i] + rho[j]) else "overlaps"
                 raise WorldError(
-                    f"{src}: [[obstacle]] #{j + 1} of {n} (center {list(world.obstacles[j].center)})",
+                    f"{src}: [[obstacle]] #{j + 1} of {n} "
+                    f"(center {list(world.obstacles[j].center)})",
                     f"{verb} obstacle #{i + 1} (centre distance {dij:g} <= sum of radius + "
                     f"margin {rho[i] + rho[j]:g})",
                     "move them apart or reduce radius/margin: the NF needs disjoint obstacles",

@@ -7,10 +7,10 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-
 from nfgen.derive.codegen import layout
 from nfgen.derive.codegen.c.emit import CNames, emit_c
 from nfgen.runtime.build import FLOAT_FLAGS, build_shared, load
+
 from nfgen.world import World
 
 
@@ -62,12 +62,12 @@ class NfLibrary:
         return load(build_shared(self.sources, flags=flags, tag=self.names.stem))
 
     @cached_property
-    def Params(self) -> type:  # noqa: N802 - a type
+    def Params(self) -> type:
         cap = layout.capacity(self.world.n_obstacles)
         return struct_type(layout.PARAM_FIELDS, cap, self.real, "Params")
 
     @cached_property
-    def EvalOut(self) -> type:  # noqa: N802 - a type
+    def EvalOut(self) -> type:
         return struct_type(layout.OUT_FIELDS, 1, self.real, "EvalOut")
 
     def params(self) -> ctypes.Structure:
@@ -78,7 +78,11 @@ class NfLibrary:
     @cached_property
     def _eval(self):
         fn = getattr(self.lib, self.names.prefix + "eval")
-        fn.argtypes = [ctypes.POINTER(self.Params), ctypes.POINTER(self.real), ctypes.POINTER(self.EvalOut)]
+        fn.argtypes = [
+            ctypes.POINTER(self.Params),
+            ctypes.POINTER(self.real),
+            ctypes.POINTER(self.EvalOut),
+        ]
         fn.restype = ctypes.c_int
         return fn
 

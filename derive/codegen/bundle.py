@@ -7,13 +7,12 @@ import json
 
 from nfgen.derive.codegen import layout, provenance
 from nfgen.derive.codegen.c.emit import RENORM_BLOCK, CNames, emit_c
+
 from nfgen.world import World
 
 
 def _fields(fields: tuple[layout.Field, ...]) -> list[dict]:
-    return [
-        {"name": f.name, "shape": list(f.shape), "unit": f.unit, "doc": f.doc} for f in fields
-    ]
+    return [{"name": f.name, "shape": list(f.shape), "unit": f.unit, "doc": f.doc} for f in fields]
 
 
 def manifest(world: World, files: dict[str, str | bytes], casadi_info: dict | None) -> str:

@@ -5,7 +5,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.c.jinja sha256:98a79fe2815d21963827fed0f0d1e473fc853e8dad9ec8ef0658209faaac915c
  *   world file paper.toml (bundled) sha256:b70423e7030f798f7e4808574d148c0ac6c1688f6e5cb39a61dc37b9a90a328f
- *   derivation sha256:f4ee54dfad9312f4ab3f9e7a2b1976e94c2044e688e4071442dbf5dbbd078acc
+ *   derivation sha256:e6c2380e3382e90ec170d177170f5cc735f31e549dcd11fa1083482f51b88e58
  *
  * Formulation (docs/numerics.md): the product of obstacle functions and its first and
  * second derivatives are accumulated by the product rule in a loop, rescaled by a power

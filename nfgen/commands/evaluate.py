@@ -39,8 +39,11 @@ def evaluate_backend(world, pose: tuple[float, float, float], backend: str, dps:
         code, out = lib.evaluate(pose)
         if code != 0:
             name, _, doc = next(c for c in RETURN_CODES if c[1] == code)
-            raise UsageError("--pose", f"pose {list(pose)}: {backend} returned {name} ({doc})",
-                             "choose a pose in the free space")
+            raise UsageError(
+                "--pose",
+                f"pose {list(pose)}: {backend} returned {name} ({doc})",
+                "choose a pose in the free space",
+            )
         return {
             "V": out["V"],
             "grad": out["grad"],
@@ -71,9 +74,13 @@ def evaluate_backend(world, pose: tuple[float, float, float], backend: str, dps:
 def setup(p: argparse.ArgumentParser):
     add_world_argument(p)
     p.add_argument("--pose", required=True, metavar="X,Y,TH", help="pose [m, m, rad]")
-    p.add_argument("--backend", choices=BACKENDS, default="sympy",
-                   help="sympy: high-precision reference (default); c, c-float: generated C "
-                   "compiled on the fly; casadi: generated CasADi function")
+    p.add_argument(
+        "--backend",
+        choices=BACKENDS,
+        default="sympy",
+        help="sympy: high-precision reference (default); c, c-float: generated C "
+        "compiled on the fly; casadi: generated CasADi function",
+    )
     p.add_argument("--dps", type=int, default=50, help="decimal digits of the reference (>= 30)")
     p.add_argument("--name", help="world name (C prefix); default from the file name")
     return run
@@ -83,14 +90,21 @@ def run(args: argparse.Namespace) -> int:
     world = load_world(args.world, args.name)
     pose = parse_numbers(args.pose, 3, "--pose", "X,Y,THETA, e.g. --pose -2,-0.48,1.5")
     if args.dps < 30:
-        raise UsageError("--dps", f"{args.dps} digits is too few for a reference", "use --dps 30 or more")
+        raise UsageError(
+            "--dps", f"{args.dps} digits is too few for a reference", "use --dps 30 or more"
+        )
     result = {"pose": list(pose), "backend": args.backend, "world": world.name}
     result |= evaluate_backend(world, pose, args.backend, args.dps)
     lines = [f"world {world.name}, pose {list(pose)}, backend {args.backend}"]
     lines.append(f"V      = {result['V']!r}")
     lines.append("grad V = [" + ", ".join(repr(v) for v in result["grad"]) + "]")
-    lines.append("H(V)   = [" + ",\n          ".join(
-        "[" + ", ".join(f"{v: .17g}" for v in row) + "]" for row in result["hessian"]) + "]")
+    lines.append(
+        "H(V)   = ["
+        + ",\n          ".join(
+            "[" + ", ".join(f"{v: .17g}" for v in row) + "]" for row in result["hessian"]
+        )
+        + "]"
+    )
     for key in ("u_new", "u_ref"):
         if key in result:
             lines.append(f"{key}  = [v, omega] = {result[key]}")

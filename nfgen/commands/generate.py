@@ -39,7 +39,9 @@ def compare_tree(expected: dict[str, str | bytes], directory: Path) -> list[str]
         if a is None or b is None:
             problems.append(f"differs (binary): {path}")
         else:
-            diff = difflib.unified_diff(a, b, fromfile=str(path), tofile=f"{name} (regenerated)", n=2)
+            diff = difflib.unified_diff(
+                a, b, fromfile=str(path), tofile=f"{name} (regenerated)", n=2
+            )
             problems.append("".join(list(diff)[:200]))
     return problems
 
@@ -49,8 +51,11 @@ def setup(p: argparse.ArgumentParser):
     add_world_argument(p)
     p.add_argument("--out", metavar="DIR", help="output directory (default: generated/NAME)")
     p.add_argument("--name", help="world name, used as C prefix nf_NAME_ (default: file name)")
-    p.add_argument("--check", action="store_true",
-                   help="regenerate in memory and compare with DIR; exit 1 with a diff if stale")
+    p.add_argument(
+        "--check",
+        action="store_true",
+        help="regenerate in memory and compare with DIR; exit 1 with a diff if stale",
+    )
     return run
 
 
@@ -64,13 +69,19 @@ def run(args: argparse.Namespace) -> int:
     files = generate_files(world)
     if args.check:
         problems = compare_tree(files, out)
-        payload = {"world": world.name, "directory": str(out), "up_to_date": not problems,
-                   "problems": problems}
+        payload = {
+            "world": world.name,
+            "directory": str(out),
+            "up_to_date": not problems,
+            "problems": problems,
+        }
         if problems:
             emit(args, payload, "\n".join(problems))
             raise CheckFailed(
-                str(out), f"{len(problems)} generated file(s) are stale",
-                f"run: nfgen generate {args.world or ''} --out {out}".replace("  ", " "))
+                str(out),
+                f"{len(problems)} generated file(s) are stale",
+                f"run: nfgen generate {args.world or ''} --out {out}".replace("  ", " "),
+            )
         emit(args, payload, f"{out}: up to date ({len(files)} files)")
         return 0
     replace_directory(out, files)

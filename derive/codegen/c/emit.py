@@ -13,7 +13,6 @@ from functools import lru_cache
 
 import jinja2
 import sympy as sp
-
 from nfgen.derive import stable
 from nfgen.derive.codegen import layout, provenance
 from nfgen.derive.codegen.c.printer import NfCPrinter, Precision
@@ -27,6 +26,7 @@ from nfgen.derive.symbols import (
     x,
     y,
 )
+
 from nfgen.world import World
 
 #: Obstacles per renormalisation of the aggregate. Each factor grows it by at most
@@ -116,7 +116,9 @@ def print_block(
         symbols=sp.numbered_symbols(temp_prefix, real=True),
         order="none",
     )
-    lines += [f"const {_c_type(e, real)} {printer.doprint(s)} = {printer.doprint(e)};" for s, e in temps]
+    lines += [
+        f"const {_c_type(e, real)} {printer.doprint(s)} = {printer.doprint(e)};" for s, e in temps
+    ]
     for name, expr in zip(names, reduced, strict=True):
         target = targets.get(name)
         if target is None:
@@ -156,7 +158,9 @@ def emit_c(world: World, precision: Precision) -> dict[str, str]:
     next_state = {n: f"const {real} n_{n}" for n in stable.STATE_NAMES}
     out_targets = {"V": "out->V", "grad_norm": "out->grad_norm"}
     out_targets |= {f"grad_{i}": f"out->grad[{i}]" for i in range(3)}
-    out_targets |= {f"hess_{i}{j}": f"out->hess[{3 * i + j}]" for i in range(3) for j in range(i, 3)}
+    out_targets |= {
+        f"hess_{i}{j}": f"out->hess[{3 * i + j}]" for i in range(3) for j in range(i, 3)
+    }
     out_targets |= {
         "u_new_v": "out->u_new[0]",
         "u_new_w": "out->u_new[1]",
