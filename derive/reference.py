@@ -74,8 +74,8 @@ def reference_program(n: int) -> Program:
     """The reference straight-line program for ``n`` obstacles.
 
     Outputs: ``V``, ``grad_0..2`` and ``hess_ij`` for ``0 <= i, j <= 2``; also
-    ``beta_min`` (the smallest of beta_0..beta_n), which is negative exactly where the
-    pose is outside the free space.
+    ``beta_0..beta_n``, one of which is negative exactly where the pose is outside the
+    free space.
     """
     layout = ParamLayout(n)
     prog = Program(inputs=POSE + layout.symbols)
@@ -134,7 +134,8 @@ def reference_program(n: int) -> Program:
                 + pv["V_CB"] * (dc[i] * db[j] + db[i] * dc[j])
                 + pv["V_BB"] * db[i] * db[j]
             )
-    prog.outputs["beta_min"] = sp.Min(*betas, evaluate=False) if len(betas) > 1 else betas[0]
+    for i, b in enumerate(betas):
+        prog.outputs[f"beta_{i}"] = b
     return prog
 
 
@@ -164,7 +165,8 @@ class ReferenceValue:
 @lru_cache(maxsize=16)
 def _compiled(n: int):
     prog = reference_program(n)
-    return prog.mpmath_function(("beta_min", *OUTPUT_NAMES)), prog
+    betas = tuple(f"beta_{i}" for i in range(n + 1))
+    return prog.mpmath_function((*OUTPUT_NAMES, *betas)), prog
 
 
 def free_space_violation(world: World, pose: Sequence[float]) -> str | None:
@@ -179,8 +181,35 @@ def free_space_violation(world: World, pose: Sequence[float]) -> str | None:
     return None
 
 
+def working_digits(world: World, pose: Sequence[float], dps: int) -> int:
+    """Digits to work with so that ``dps`` digits survive the reference form's cancellation.
+
+    Two places cancel: grad V = V_C grad C + ..., with V_C = D^(-1/k) q and q = beta/D
+    (digits lost: log10 of C^kappa/beta where V is near 1), and the 1/beta_i^2 terms of
+    H(beta) near a boundary (twice log10 of (d_i^2 + rho_i^2)/|beta_i|).
+    """
+    x_, y_, th = (float(v) for v in pose)
+    gx_, gy_, gth = world.goal
+    r2 = (x_ - gx_) ** 2 + (y_ - gy_) ** 2
+    c = r2 + (th - gth) ** 2 * world.gains.k_w / (world.gains.k_w + r2)
+    circles = [(*world.workspace.center, world.workspace.radius)]
+    circles += [(*o.center, o.rho) for o in world.obstacles]
+    log_beta, near = 0.0, 0.0
+    for cx, cy, rr in circles:
+        d2 = (x_ - cx) ** 2 + (y_ - cy) ** 2
+        b = abs(d2 - rr * rr)
+        tiny = max(b, 1e-300 * (d2 + rr * rr))
+        log_beta += math.log10(tiny)
+        near = max(near, math.log10((d2 + rr * rr) / tiny))
+    lost_q = max(0.0, world.gains.kappa * math.log10(c) - log_beta) if c > 0 else 0.0
+    return dps + math.ceil(lost_q) + 2 * math.ceil(near) + 10
+
+
 def evaluate(world: World, pose: Sequence[float], dps: int = 50) -> ReferenceValue:
-    """Evaluate the reference form at ``pose`` with ``dps`` decimal digits.
+    """Evaluate the reference form at ``pose``, accurate to about ``dps`` decimal digits.
+
+    The working precision is raised above ``dps`` by the cancellation the form suffers at
+    this pose (:func:`working_digits`).
 
     Raises
     ------
@@ -197,7 +226,7 @@ def evaluate(world: World, pose: Sequence[float], dps: int = 50) -> ReferenceVal
         raise UsageError("--pose", f"pose {list(pose)} is {why}", "choose a pose in the free space")
     fn, _ = _compiled(world.n_obstacles)
     args = [*pose, *ParamLayout(world.n_obstacles).values(world)]
-    with mpmath.workdps(dps):
+    with mpmath.workdps(working_digits(world, pose, dps)):
         try:
             vals = fn(*(mpmath.mpf(float(v)) for v in args))
         except ZeroDivisionError:
@@ -207,10 +236,11 @@ def evaluate(world: World, pose: Sequence[float], dps: int = 50) -> ReferenceVal
                 "reference form is 0/0 (V = 1 there)",
                 "evaluate at a pose in the open free space, or use --backend c",
             ) from None
-        beta_min = vals[0]
-        if beta_min < 0:  # float test above and exact test disagree only at a hair's width
+        if (
+            min(vals[len(OUTPUT_NAMES) :]) < 0
+        ):  # float test above and exact test disagree only at a hair's width
             raise UsageError("--pose", f"pose {list(pose)} is outside the free space", "move it")
-        out = vals[1:]
+        out = vals
         hess = tuple(tuple(+out[4 + 3 * i + j] for j in range(3)) for i in range(3))
         return ReferenceValue(
             pose=tuple(float(v) for v in pose),

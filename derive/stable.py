@@ -158,10 +158,41 @@ def _factor_derivatives(f: sp.Expr, dx: sp.Symbol, dy: sp.Symbol) -> tuple[sp.Ex
     )
 
 
+class circle(sp.Function):  # noqa: N801 - printed as a C helper of this name
+    """circle(x, c_x, y, c_y, r) = (x - c_x)^2 + (y - c_y)^2 - r^2, evaluated accurately.
+
+    Near the circle the plain polynomial cancels: 1e-12 m from a boundary it keeps only
+    a few digits, and grad V (which grows like 1/beta_i there) inherits that error.
+    Emitters print it as a helper that switches to error-free transformations when
+    |value| < 2^-8 (|r - c|^2) (C), or as the plain polynomial (CasADi). Its derivatives
+    are the polynomial's.
+    """
+
+    nargs = 5
+
+    def fdiff(self, argindex: int = 1) -> sp.Expr:
+        px_, cx, py_, cy, r = self.args
+        return {
+            1: 2 * (px_ - cx),
+            2: -2 * (px_ - cx),
+            3: 2 * (py_ - cy),
+            4: -2 * (py_ - cy),
+            5: -2 * r,
+        }[argindex]
+
+    def _eval_rewrite_as_Pow(self, px_, cx, py_, cy, r, **kwargs) -> sp.Expr:  # noqa: N802
+        return (px_ - cx) ** 2 + (py_ - cy) ** 2 - r**2
+
+    def polynomial(self) -> sp.Expr:
+        px_, cx, py_, cy, r = self.args
+        return (px_ - cx) ** 2 + (py_ - cy) ** 2 - r**2
+
+
 def workspace_block() -> Block:
     """The aggregate's initial value: beta_0 of eq. (3) and its derivatives."""
     f, (dx, dy), local_defs = _translated(nf.workspace_function(*WORKSPACE), (*WORKSPACE[:2], None))
-    vals = _factor_derivatives(f, dx, dy)
+    vals = list(_factor_derivatives(f, dx, dy))
+    vals[0] = -circle(x, WORKSPACE[0], y, WORKSPACE[1], WORKSPACE[2])
     return Block("workspace", local_defs, tuple(zip(STATE_NAMES, vals, strict=True)))
 
 
@@ -193,7 +224,8 @@ def obstacle_block() -> Block:
     """One loop iteration: the aggregate times obstacle function (2), and the factor
     itself (negative means the pose is inside that obstacle)."""
     f, (dx, dy), local_defs = _translated(nf.obstacle_function(*OBSTACLE), (*OBSTACLE[:2], None))
-    fvals = _factor_derivatives(f, dx, dy)
+    fvals = list(_factor_derivatives(f, dx, dy))
+    fvals[0] = circle(x, OBSTACLE[0], y, OBSTACLE[1], OBSTACLE[2])
     # Constant derivatives (here the second ones) are folded in; the rest stay locals.
     locals_ = list(local_defs)
     fold: dict[sp.Symbol, sp.Expr] = {}

@@ -3,9 +3,9 @@
  * World "paper", 4 obstacle(s), double precision.
  * Provenance
  *   nfgen 0.1.0, SymPy 1.14.0
- *   template nf.c.jinja sha256:98a79fe2815d21963827fed0f0d1e473fc853e8dad9ec8ef0658209faaac915c
+ *   template nf.c.jinja sha256:3edb2e381f9a1d6747e4013d73c07c618cbfa4111ceabede8b07991d7658c5d3
  *   world file paper.toml (bundled) sha256:b70423e7030f798f7e4808574d148c0ac6c1688f6e5cb39a61dc37b9a90a328f
- *   derivation sha256:e6c2380e3382e90ec170d177170f5cc735f31e549dcd11fa1083482f51b88e58
+ *   derivation sha256:ed9c6b06341dce2a18d862cef4d07109a420322a7f9b6d950cd8a904a8df7a5b
  *
  * Formulation (docs/numerics.md): the product of obstacle functions and its first and
  * second derivatives are accumulated by the product rule in a loop, rescaled by a power
@@ -21,6 +21,50 @@
 #define NF_TINY DBL_MIN
 #define NF_HUGE DBL_MAX
 #define NF_LN2 0.6931471805599453
+
+#if defined(FLT_EVAL_METHOD) && FLT_EVAL_METHOD != 0 && FLT_EVAL_METHOD != -1
+#error "nf_circle's error-free transformations need FLT_EVAL_METHOD == 0 (use SSE, not x87)"
+#endif
+
+/* Error-free transformations (Knuth's TwoSum, Dekker/Veltkamp's exact square). */
+static void nf_two_sum(double a, double b, double *s, double *e)
+{
+    const double t = a + b;
+    const double bb = t - a;
+    *s = t;
+    *e = (a - (t - bb)) + (b - bb);
+}
+
+static void nf_two_square(double a, double *p, double *e)
+{
+    const double c = 134217729.0 * a;
+    const double hi = c - (c - a);
+    const double lo = a - hi;
+    *p = a * a;
+    *e = ((hi * hi - *p) + 2.0 * hi * lo) + lo * lo;
+}
+
+/* (x - cx)^2 + (y - cy)^2 - r^2. Near the circle the plain sum cancels; there (|value| <
+ * 2^-8 of |r - c|^2) it is recomputed from exact differences and squares, to about
+ * one rounding error of the value itself. The test costs two compares elsewhere. */
+static double nf_circle(double x, double cx, double y, double cy, double r)
+{
+    const double dx = x - cx, dy = y - cy;
+    const double d2 = dx * dx + dy * dy;
+    const double f = d2 - r * r;
+    double dxh, dxl, dyh, dyl, sx, ex, sy, ey, sr, er, t, te, u, ue;
+    if (fabs(f) >= 0.00390625 * d2) {
+        return f;
+    }
+    nf_two_sum(x, -cx, &dxh, &dxl);
+    nf_two_sum(y, -cy, &dyh, &dyl);
+    nf_two_square(dxh, &sx, &ex);
+    nf_two_square(dyh, &sy, &ey);
+    nf_two_square(r, &sr, &er);
+    nf_two_sum(sx, sy, &t, &te);
+    nf_two_sum(t, -sr, &u, &ue);
+    return u + (((te + ue) + ((ex + ey) - er)) + (2.0 * (dxh * dxl + dyh * dyl) + (dxl * dxl + dyl * dyl)));
+}
 
 const nf_paper_params nf_paper_params_default = {
     { 0.0, 0.0, 0.0 },
@@ -113,7 +157,7 @@ int nf_paper_eval(const nf_paper_params *prm, const double pose[3],
         const double rho_0 = prm->workspace[2];
         const double d_x = -p_0x + x;
         const double d_y = -p_0y + y;
-        P = -(d_x*d_x) - (d_y*d_y) + (rho_0*rho_0);
+        P = -nf_circle(x, p_0x, y, p_0y, rho_0);
         G_x = -2.0*d_x;
         G_y = -2.0*d_y;
         H_xx = -2.0;
@@ -152,7 +196,7 @@ int nf_paper_eval(const nf_paper_params *prm, const double pose[3],
             const double rho = prm->obstacle[i][2];
             const double d_x = -p_x + x;
             const double d_y = -p_y + y;
-            const double f = (d_x*d_x) + (d_y*d_y) - (rho*rho);
+            const double f = nf_circle(x, p_x, y, p_y, rho);
             const double f_x = 2.0*d_x;
             const double f_y = 2.0*d_y;
             const double o0 = 2.0*P;

@@ -3,9 +3,9 @@
  * World "paper", 4 obstacle(s), float precision.
  * Provenance
  *   nfgen 0.1.0, SymPy 1.14.0
- *   template nf.c.jinja sha256:98a79fe2815d21963827fed0f0d1e473fc853e8dad9ec8ef0658209faaac915c
+ *   template nf.c.jinja sha256:3edb2e381f9a1d6747e4013d73c07c618cbfa4111ceabede8b07991d7658c5d3
  *   world file paper.toml (bundled) sha256:b70423e7030f798f7e4808574d148c0ac6c1688f6e5cb39a61dc37b9a90a328f
- *   derivation sha256:e6c2380e3382e90ec170d177170f5cc735f31e549dcd11fa1083482f51b88e58
+ *   derivation sha256:ed9c6b06341dce2a18d862cef4d07109a420322a7f9b6d950cd8a904a8df7a5b
  *
  * Formulation (docs/numerics.md): the product of obstacle functions and its first and
  * second derivatives are accumulated by the product rule in a loop, rescaled by a power
@@ -21,6 +21,50 @@
 #define NF_TINY FLT_MIN
 #define NF_HUGE FLT_MAX
 #define NF_LN2 0.6931472f
+
+#if defined(FLT_EVAL_METHOD) && FLT_EVAL_METHOD != 0 && FLT_EVAL_METHOD != -1
+#error "nf_circle's error-free transformations need FLT_EVAL_METHOD == 0 (use SSE, not x87)"
+#endif
+
+/* Error-free transformations (Knuth's TwoSum, Dekker/Veltkamp's exact square). */
+static void nf_two_sum(float a, float b, float *s, float *e)
+{
+    const float t = a + b;
+    const float bb = t - a;
+    *s = t;
+    *e = (a - (t - bb)) + (b - bb);
+}
+
+static void nf_two_square(float a, float *p, float *e)
+{
+    const float c = 4097.0f * a;
+    const float hi = c - (c - a);
+    const float lo = a - hi;
+    *p = a * a;
+    *e = ((hi * hi - *p) + 2.0f * hi * lo) + lo * lo;
+}
+
+/* (x - cx)^2 + (y - cy)^2 - r^2. Near the circle the plain sum cancels; there (|value| <
+ * 2^-4 of |r - c|^2) it is recomputed from exact differences and squares, to about
+ * one rounding error of the value itself. The test costs two compares elsewhere. */
+static float nf_circle(float x, float cx, float y, float cy, float r)
+{
+    const float dx = x - cx, dy = y - cy;
+    const float d2 = dx * dx + dy * dy;
+    const float f = d2 - r * r;
+    float dxh, dxl, dyh, dyl, sx, ex, sy, ey, sr, er, t, te, u, ue;
+    if (fabsf(f) >= 0.0625f * d2) {
+        return f;
+    }
+    nf_two_sum(x, -cx, &dxh, &dxl);
+    nf_two_sum(y, -cy, &dyh, &dyl);
+    nf_two_square(dxh, &sx, &ex);
+    nf_two_square(dyh, &sy, &ey);
+    nf_two_square(r, &sr, &er);
+    nf_two_sum(sx, sy, &t, &te);
+    nf_two_sum(t, -sr, &u, &ue);
+    return u + (((te + ue) + ((ex + ey) - er)) + (2.0f * (dxh * dxl + dyh * dyl) + (dxl * dxl + dyl * dyl)));
+}
 
 const nf_paper_float_params nf_paper_float_params_default = {
     { 0.0f, 0.0f, 0.0f },
@@ -113,7 +157,7 @@ int nf_paper_float_eval(const nf_paper_float_params *prm, const float pose[3],
         const float rho_0 = prm->workspace[2];
         const float d_x = -p_0x + x;
         const float d_y = -p_0y + y;
-        P = -(d_x*d_x) - (d_y*d_y) + (rho_0*rho_0);
+        P = -nf_circle(x, p_0x, y, p_0y, rho_0);
         G_x = -2.0f*d_x;
         G_y = -2.0f*d_y;
         H_xx = -2.0f;
@@ -152,7 +196,7 @@ int nf_paper_float_eval(const nf_paper_float_params *prm, const float pose[3],
             const float rho = prm->obstacle[i][2];
             const float d_x = -p_x + x;
             const float d_y = -p_y + y;
-            const float f = (d_x*d_x) + (d_y*d_y) - (rho*rho);
+            const float f = nf_circle(x, p_x, y, p_y, rho);
             const float f_x = 2.0f*d_x;
             const float f_y = 2.0f*d_y;
             const float o0 = 2.0f*P;

@@ -34,6 +34,15 @@ from nfgen.world import World
 #: below 2^127 in float.
 RENORM_BLOCK = {"double": 32, "float": 4}
 
+#: nf_circle: Veltkamp splitter 2^ceil(p/2) + 1 for p mantissa bits, and the switch to
+#: the exact evaluation at |value| < 2^-shift |r - c|^2, where the plain sum's error
+#: (about 8 eps |r - c|^2) would exceed 2^(shift + 3) eps of the value: 2^-42 in double,
+#: 2^-17 in float.
+CIRCLE = {
+    "double": {"splitter": 2.0**27 + 1, "shift": 8},
+    "float": {"splitter": 2.0**12 + 1, "shift": 4},
+}
+
 _TEMPLATE_DIR = "templates"
 
 
@@ -185,6 +194,9 @@ def emit_c(world: World, precision: Precision) -> dict[str, str]:
         "n_obstacles": world.n_obstacles,
         "capacity": layout.capacity(world.n_obstacles),
         "renorm_block": RENORM_BLOCK[precision],
+        "splitter": CIRCLE[precision]["splitter"],
+        "circle_shift": CIRCLE[precision]["shift"],
+        "circle_threshold": 2.0 ** -CIRCLE[precision]["shift"],
         "exponent_clamp": 120 if precision == "float" else 1000,
         "param_fields": layout.PARAM_FIELDS,
         "out_fields": layout.OUT_FIELDS,

@@ -85,6 +85,10 @@ class NfCPrinter(C99CodePrinter):
     def _func(self, name: str) -> str:
         return name + ("f" if self.precision == "float" else "")
 
+    def _print_circle(self, expr: sp.Function) -> str:
+        # A helper of the generated source (see nfgen.derive.stable.circle).
+        return f"nf_circle({', '.join(self._print(a) for a in expr.args)})"
+
     def _print_Max(self, expr: sp.Max) -> str:
         args = [self._print(a) for a in expr.args]
         out = args[0]

@@ -56,6 +56,8 @@ class SXTranslator:
             return ca.SX(0)
         if e.is_Number:
             return ca.SX(float(e))
+        if type(e).__name__ == "circle":  # nfgen.derive.stable.circle: plain polynomial
+            return self(e.polynomial())
         if isinstance(e, sp.Piecewise):
             out = self(e.args[-1].expr)
             if e.args[-1].cond != sp.true:
