@@ -218,7 +218,8 @@ def main() -> None:
             rows.append(row)
             w, nf = row["worst"], row["nonfinite"]
             print(
-                f"N={n:4d} kappa={kappa:4g} poses={row['poses']} | double grad {w['double_grad']:.2e} "
+                f"N={n:4d} kappa={kappa:4g} poses={row['poses']} | "
+                f"double grad {w['double_grad']:.2e} "
                 f"hess {w['double_hess']:.2e} | float grad {w['float_grad']:.2e} | casadi grad "
                 f"{w['casadi_grad']:.2e} hess {w['casadi_hess']:.2e} | non-finite {nf} | "
                 f"{row['seconds']:.0f} s",

@@ -14,6 +14,7 @@ import sys
 import time
 
 import sympy as sp
+
 from nfgen.derive import reference, stable
 
 

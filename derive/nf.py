@@ -9,6 +9,7 @@ from them by SymPy.
 from __future__ import annotations
 
 import sympy as sp
+
 from nfgen.derive.symbols import gtheta, gx, gy, k_w, kappa, theta, x, y
 
 

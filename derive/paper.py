@@ -13,6 +13,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import sympy as sp
+
 from nfgen.derive.symbols import k_w, kappa, theta, x, y
 
 # -- eqs. (2)-(6): the definitions ------------------------------------------------------

@@ -25,10 +25,10 @@ from functools import lru_cache
 
 import mpmath
 import sympy as sp
+
 from nfgen.derive import nf
 from nfgen.derive.program import Program
 from nfgen.derive.symbols import POSE, WORKSPACE, ParamLayout, kappa, obstacle_symbols, x, y
-
 from nfgen.errors import UsageError
 from nfgen.world import World
 

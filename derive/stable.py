@@ -39,6 +39,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import sympy as sp
+from sympy.codegen.cfunctions import log1p
+
 from nfgen.derive import nf
 from nfgen.derive.symbols import (
     OBSTACLE,
@@ -56,7 +58,6 @@ from nfgen.derive.symbols import (
     x,
     y,
 )
-from sympy.codegen.cfunctions import log1p
 
 TINY = sp.Symbol("TINY", positive=True)
 LN2 = sp.Symbol("LN2", positive=True)
@@ -158,7 +159,7 @@ def _factor_derivatives(f: sp.Expr, dx: sp.Symbol, dy: sp.Symbol) -> tuple[sp.Ex
     )
 
 
-class circle(sp.Function):  # noqa: N801 - printed as a C helper of this name
+class circle(sp.Function):  # lower case: printed as the C helper nf_circle
     """circle(x, c_x, y, c_y, r) = (x - c_x)^2 + (y - c_y)^2 - r^2, evaluated accurately.
 
     Near the circle the plain polynomial cancels: 1e-12 m from a boundary it keeps only
@@ -180,7 +181,7 @@ class circle(sp.Function):  # noqa: N801 - printed as a C helper of this name
             5: -2 * r,
         }[argindex]
 
-    def _eval_rewrite_as_Pow(self, px_, cx, py_, cy, r, **kwargs) -> sp.Expr:  # noqa: N802
+    def _eval_rewrite_as_Pow(self, px_, cx, py_, cy, r, **kwargs) -> sp.Expr:
         return (px_ - cx) ** 2 + (py_ - cy) ** 2 - r**2
 
     def polynomial(self) -> sp.Expr:

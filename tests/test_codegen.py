@@ -74,7 +74,7 @@ def test_compiles_strictly_and_exports_only_the_prefixed_api(tmp_path, world_key
     files = emit_c(world, precision)
     stem = f"nf_{world.name}" + ("_float" if precision == "float" else "")
     obj = _compile(
-        tmp_path, files, stem + ".c", FLOAT + ["-Wconversion"] if precision == "float" else []
+        tmp_path, files, stem + ".c", [*FLOAT, "-Wconversion"] if precision == "float" else []
     )
     syms = _symbols(obj)
     defined = {name for kind, name in syms if kind.isupper() and kind != "U"}
@@ -148,7 +148,7 @@ def test_header_records_provenance_and_manifest_describes_the_api() -> None:
     manifest = json.loads(files["manifest.json"])
     assert manifest["world"]["n_obstacles"] == 4
     assert {f["name"] for f in manifest["params"]["fields"]} >= {"goal", "obstacle", "kappa"}
-    for name, data in files.items():
+    for name in files:
         if name != "manifest.json":
             assert name in manifest["files"]
     for fld in manifest["eval_out"]["fields"]:
@@ -202,7 +202,7 @@ def test_exact_boundaries_and_goal_are_finite(paper_world) -> None:
     hits = 0
     for k in range(2000):
         phi = 2 * math.pi * k / 2000
-        for cx, cy, r, sign in [(0.0, -1.0, 0.33, 1), (0.0, 0.0, 5.0, -1)]:
+        for cx, cy, r in [(0.0, -1.0, 0.33), (0.0, 0.0, 5.0)]:
             q = (cx + r * math.cos(phi), cy + r * math.sin(phi), 0.3)
             code, out = lib.evaluate(q)
             if code == 3:

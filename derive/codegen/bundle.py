@@ -7,7 +7,6 @@ import json
 
 from nfgen.derive.codegen import layout, provenance
 from nfgen.derive.codegen.c.emit import RENORM_BLOCK, CNames, emit_c
-
 from nfgen.world import World
 
 

@@ -9,7 +9,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from nfgen.derive.symbols import GAIN_NAMES
-
 from nfgen.world import World
 
 

@@ -5,7 +5,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.c.jinja sha256:3edb2e381f9a1d6747e4013d73c07c618cbfa4111ceabede8b07991d7658c5d3
  *   world file paper.toml (bundled) sha256:b70423e7030f798f7e4808574d148c0ac6c1688f6e5cb39a61dc37b9a90a328f
- *   derivation sha256:ed9c6b06341dce2a18d862cef4d07109a420322a7f9b6d950cd8a904a8df7a5b
+ *   derivation sha256:09b199eb91ce8a95e825694a9a4c8019b40389c78f250bc7af400390206bc4ed
  *
  * Formulation (docs/numerics.md): the product of obstacle functions and its first and
  * second derivatives are accumulated by the product rule in a loop, rescaled by a power

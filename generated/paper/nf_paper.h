@@ -8,7 +8,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.h.jinja sha256:c93c91656fabbedd5a7c508721a2bf1c0577b018ea84bbff6e45b85f091237b1
  *   world file paper.toml (bundled) sha256:b70423e7030f798f7e4808574d148c0ac6c1688f6e5cb39a61dc37b9a90a328f
- *   derivation sha256:ed9c6b06341dce2a18d862cef4d07109a420322a7f9b6d950cd8a904a8df7a5b
+ *   derivation sha256:09b199eb91ce8a95e825694a9a4c8019b40389c78f250bc7af400390206bc4ed
  */
 #ifndef NF_PAPER_H
 #define NF_PAPER_H

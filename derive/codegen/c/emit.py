@@ -13,6 +13,7 @@ from functools import lru_cache
 
 import jinja2
 import sympy as sp
+
 from nfgen.derive import stable
 from nfgen.derive.codegen import layout, provenance
 from nfgen.derive.codegen.c.printer import NfCPrinter, Precision
@@ -26,7 +27,6 @@ from nfgen.derive.symbols import (
     x,
     y,
 )
-
 from nfgen.world import World
 
 #: Obstacles per renormalisation of the aggregate. Each factor grows it by at most

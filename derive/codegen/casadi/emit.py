@@ -13,12 +13,12 @@ from pathlib import Path
 
 import casadi as ca
 import sympy as sp
+
 from nfgen.derive import stable
 from nfgen.derive.codegen import layout
 from nfgen.derive.codegen.c.emit import RENORM_BLOCK, derived_blocks
 from nfgen.derive.codegen.casadi.translate import SXTranslator
 from nfgen.derive.symbols import GAIN_NAMES, GAINS, GOAL, OBSTACLE, WORKSPACE, theta, x, y
-
 from nfgen.world import World
 
 INPUTS = ("pose", "goal", "workspace", "obstacle", "gains")
