@@ -12,12 +12,20 @@ import json
 import os
 import re
 import signal
+import stat
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from nfgen.errors import EXIT_OK, NfgenError, UsageError, WorldError
-from nfgen.world import MAX_WORLD_BYTES, World, default_world, parse_world, world_name_from_filename
+from nfgen.world import (
+    MAX_WORLD_BYTES,
+    World,
+    check_name,
+    default_world,
+    parse_world,
+    world_name_from_filename,
+)
 
 Handler = Callable[[argparse.Namespace], int]
 _COMMANDS: dict[str, tuple[Callable[[argparse.ArgumentParser], None], Handler]] = {}
@@ -53,28 +61,72 @@ def load_world(path: str | None, name: str | None = None) -> World:
         if name:
             from dataclasses import replace
 
-            from nfgen.world import check_name
-
             world = replace(world, name=check_name(name))
         return world
-    p = Path(path)
-    if not p.is_file():
-        raise WorldError(path, "world file not found", "give the path of an existing .toml file")
-    size = p.stat().st_size
-    if size > MAX_WORLD_BYTES:
-        raise WorldError(
-            path,
-            f"file is {size} bytes, more than the {MAX_WORLD_BYTES}-byte limit",
-            "a world file holds a few tables and at most 4096 obstacles; check it is the "
-            "right file",
-        )
+    data = read_world_file(path)
+    if not name:
+        name = world_name_from_filename(Path(path).name)
+        try:
+            check_name(name)
+        except WorldError:
+            raise WorldError(
+                path,
+                f"the world name {name!r} derived from the file name is not usable as a C "
+                "prefix (names ending in '_float' are reserved for the single-precision code)",
+                "rename the file or give --name NAME",
+            ) from None
+    return parse_world(data, source=path, name=name)
+
+
+def _too_big(path: str, size: int) -> WorldError:
+    return WorldError(
+        path,
+        f"file is {size} bytes, more than the {MAX_WORLD_BYTES}-byte limit",
+        "a world file holds a few tables and at most 4096 obstacles; check it is the right file",
+    )
+
+
+def read_world_file(path: str) -> bytes:
+    """The bytes of a world file, refusing directories, devices, FIFOs and huge files.
+
+    The file is opened without blocking (a FIFO would wait for a writer) and checked on
+    the open descriptor; at most MAX_WORLD_BYTES + 1 bytes are ever read.
+    """
     try:
-        data = p.read_bytes()
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC)
+    except FileNotFoundError:
+        raise WorldError(
+            path, "world file not found", "give the path of an existing .toml file"
+        ) from None
+    except OSError as exc:
+        raise WorldError(
+            path, f"cannot be read ({exc.strerror})", "check the path and the file's permissions"
+        ) from None
+    try:
+        st = os.fstat(fd)
+        if stat.S_ISDIR(st.st_mode):
+            raise WorldError(
+                path, "is a directory, not a world file", "give the path of a .toml file"
+            )
+        if not stat.S_ISREG(st.st_mode):
+            raise WorldError(
+                path,
+                "is not a regular file (a device, FIFO or socket)",
+                "give the path of a .toml file",
+            )
+        if st.st_size > MAX_WORLD_BYTES:
+            raise _too_big(path, st.st_size)
+        with os.fdopen(fd, "rb", closefd=False) as fh:
+            data = fh.read(MAX_WORLD_BYTES + 1)
     except OSError as exc:
         raise WorldError(
             path, f"cannot be read ({exc.strerror})", "check the file's permissions"
         ) from None
-    return parse_world(data, source=path, name=name or world_name_from_filename(p.name))
+    finally:
+        os.close(fd)
+    if len(data) > MAX_WORLD_BYTES:  # the file grew after the size check
+        raise _too_big(path, len(data))
+    return data
 
 
 def parse_numbers(text: str, count: int, place: str, what: str) -> tuple[float, ...]:
@@ -105,23 +157,39 @@ def emit(args: argparse.Namespace, payload: object, text: str) -> None:
 # -- main --------------------------------------------------------------------------------
 
 
-def build_parser() -> argparse.ArgumentParser:
-    _import_commands()
+def build_parser(argv: Sequence[str] = ()) -> argparse.ArgumentParser:
+    _import_commands(argv)
     parser = argparse.ArgumentParser(
         prog="nfgen",
         description="Navigation-function control of differential-drive robots: derive, verify, "
         "generate C and CasADi, simulate.",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for name, (help_text, setup) in _COMMANDS.items():
-        p = sub.add_parser(name, help=help_text, description=help_text)
-        p.set_defaults(handler=setup(p))
+    from nfgen.commands import COMMANDS
+
+    for name in COMMANDS:
+        if name in _COMMANDS:
+            help_text, setup = _COMMANDS[name]
+            p = sub.add_parser(name, help=help_text, description=help_text)
+            p.set_defaults(handler=setup(p))
     return parser
 
 
-def _import_commands() -> None:
-    # Command modules register themselves through @command when imported.
-    from nfgen import commands  # noqa: F401
+def _import_commands(argv: Sequence[str]) -> None:
+    """Import the module of the command in ``argv`` only (start-up stays fast: the
+    modules pull in SymPy, SciPy or matplotlib); all of them for help or a typo."""
+    import importlib
+
+    from nfgen.commands import COMMANDS
+
+    wanted = next((a for a in argv if not a.startswith("-")), None)
+    modules = [COMMANDS[wanted]] if wanted in COMMANDS else sorted(set(COMMANDS.values()))
+    for module in modules:
+        try:
+            importlib.import_module(module)
+        except ModuleNotFoundError as exc:
+            if exc.name != module:  # a missing dependency, not a command not written yet
+                raise
 
 
 def _terminate(signum: int, frame: object) -> None:
@@ -150,9 +218,28 @@ def _attach_negative_values(argv: list[str]) -> list[str]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    signal.signal(signal.SIGTERM, _terminate)
-    parser = build_parser()
-    args = parser.parse_args(_attach_negative_values(list(sys.argv[1:] if argv is None else argv)))
+    # While the command modules are imported, SIGINT and SIGTERM just end the process:
+    # nothing is written yet, and a KeyboardInterrupt raised inside a third-party import
+    # may be swallowed by it, or make the interpreter exit by SIGINT after all.
+    previous = {s: signal.signal(s, signal.SIG_DFL) for s in (signal.SIGINT, signal.SIGTERM)}
+    args = list(sys.argv[1:] if argv is None else argv)
+    try:
+        parser = build_parser(args)
+        signal.signal(signal.SIGINT, previous[signal.SIGINT])
+        signal.signal(signal.SIGTERM, _terminate)
+        return _run(parser, args)
+    except KeyboardInterrupt:  # outside the command, e.g. while parsing the arguments
+        print("nfgen: interrupted", file=sys.stderr)
+        return 130
+    finally:
+        # Once the command is done (e.g. while the interpreter exits), SIGTERM no longer
+        # raises KeyboardInterrupt: it must not turn a finished run into a traceback.
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+
+
+def _run(parser: argparse.ArgumentParser, argv: list[str]) -> int:
+    args = parser.parse_args(_attach_negative_values(argv))
     try:
         return int(args.handler(args) or EXIT_OK)
     except NfgenError as err:

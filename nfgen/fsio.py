@@ -11,10 +11,16 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import ctypes.util
+import errno
 import os
+import re
+import secrets
 import shutil
+import signal
+import stat
 import tempfile
-from collections.abc import Mapping
+import time
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 
 _RENAME_EXCHANGE = 2
@@ -50,7 +56,11 @@ def write_file_atomically(path: Path, data: bytes | str) -> None:
 
 
 def _exchange(a: Path, b: Path) -> bool:
-    """Atomically swap two paths (Linux renameat2); False if unsupported."""
+    """Atomically swap two paths (Linux renameat2); False if unsupported.
+
+    Raises OSError if the swap is supported but fails (e.g. a path vanished): falling
+    back to two renames would then not be safe either.
+    """
     libc_name = ctypes.util.find_library("c")
     if not libc_name:
         return False
@@ -60,7 +70,76 @@ def _exchange(a: Path, b: Path) -> bool:
         return False
     fn.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
     rc = fn(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE)
-    return rc == 0
+    if rc == 0:
+        return True
+    err = ctypes.get_errno()
+    if err in (errno.ENOSYS, errno.EINVAL, errno.EOPNOTSUPP):  # kernel or file system lacks it
+        return False
+    raise OSError(err, os.strerror(err), os.fsdecode(a), None, os.fsdecode(b))
+
+
+@contextlib.contextmanager
+def _signals_deferred() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM until the block is done (their handlers then run)."""
+    mask = getattr(signal, "pthread_sigmask", None)
+    if mask is None:
+        yield
+        return
+    old = mask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+    try:
+        yield
+    finally:
+        mask(signal.SIG_SETMASK, old)
+
+
+def _sibling(target: Path, kind: str) -> Path:
+    """A fresh name ``.NAME.nfgen-KIND-PID-RANDOM`` next to ``target``."""
+    return target.parent / f".{target.name}.nfgen-{kind}-{os.getpid()}-{secrets.token_hex(4)}"
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # e.g. EPERM: it exists but belongs to someone else
+        return True
+    return True
+
+
+def remove_stale_siblings(target: Path, before: float) -> list[Path]:
+    """Remove temporary siblings of ``target`` left behind by killed runs.
+
+    Only directories named exactly ``.NAME.nfgen-tmp-*`` or ``.NAME.nfgen-old-*`` (as
+    :func:`replace_directory` creates them for this target), last modified before
+    ``before`` (a time.time() value) and, if the name holds a process id, whose process is
+    gone: a concurrent run's directory is left alone. Returns the directories removed.
+    """
+    target = Path(target).absolute()
+    pattern = re.compile(
+        r"\." + re.escape(target.name) + r"\.nfgen-(?:tmp|old)-(?:(\d+)-)?[A-Za-z0-9_]+"
+    )
+    removed: list[Path] = []
+    try:
+        entries = list(os.scandir(target.parent))
+    except OSError:
+        return removed
+    for entry in entries:
+        match = pattern.fullmatch(entry.name)
+        if not match:
+            continue
+        try:
+            st = entry.stat(follow_symlinks=False)
+        except OSError:
+            continue
+        if not stat.S_ISDIR(st.st_mode) or st.st_mtime >= before:
+            continue
+        pid = int(match.group(1)) if match.group(1) else None
+        if pid is not None and (pid == os.getpid() or _pid_alive(pid)):
+            continue
+        shutil.rmtree(entry.path, ignore_errors=True)
+        removed.append(Path(entry.path))
+    return removed
 
 
 def replace_directory(target: Path, files: Mapping[str, bytes | str]) -> None:
@@ -68,15 +147,26 @@ def replace_directory(target: Path, files: Mapping[str, bytes | str]) -> None:
 
     The new tree is written in full to a temporary sibling, then swapped with the old
     one; a reader sees either the old tree or the new one, never a mix. If the process
-    dies before the swap, ``target`` is untouched (a ``.nfgen-tmp`` sibling may remain).
+    dies before the swap, ``target`` is untouched (a ``.nfgen-tmp`` sibling may remain;
+    the next successful run removes it, see :func:`remove_stale_siblings`). On a
+    KeyboardInterrupt (the CLI turns SIGTERM into one) the sibling is removed.
     """
+    started = time.time()
     target = Path(target).absolute()
     target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.nfgen-tmp-", dir=target.parent))
+    for name in files:
+        if not name or "/" in name or name.startswith("."):
+            raise ValueError(f"bad generated file name {name!r}")
+    tmp: Path | None = None
+    old: Path | None = None
     try:
+        with _signals_deferred():  # no interrupt between creating tmp and knowing its name
+            while tmp is None:
+                candidate = _sibling(target, "tmp")
+                with contextlib.suppress(FileExistsError):
+                    os.mkdir(candidate, 0o700)
+                    tmp = candidate
         for name, data in files.items():
-            if "/" in name or name.startswith("."):
-                raise ValueError(f"bad generated file name {name!r}")
             raw = data.encode() if isinstance(data, str) else data
             with open(tmp / name, "wb") as fh:
                 fh.write(raw)
@@ -88,14 +178,23 @@ def replace_directory(target: Path, files: Mapping[str, bytes | str]) -> None:
             if _exchange(tmp, target):
                 shutil.rmtree(tmp)  # now holds the old tree
             else:
-                old = Path(tempfile.mkdtemp(prefix=f".{target.name}.nfgen-old-", dir=target.parent))
-                os.rmdir(old)
-                os.rename(target, old)
-                os.rename(tmp, target)
+                # Two renames: not atomic against SIGKILL, but an interrupt cannot split them.
+                old = _sibling(target, "old")
+                with _signals_deferred():
+                    os.rename(target, old)
+                    try:
+                        os.rename(tmp, target)
+                    except BaseException:
+                        os.rename(old, target)
+                        raise
                 shutil.rmtree(old)
         else:
             os.rename(tmp, target)
         _fsync_dir(target.parent)
     except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+        if old is not None and target.exists():  # the swap is done; drop the old tree
+            shutil.rmtree(old, ignore_errors=True)
         raise
+    remove_stale_siblings(target, before=started)

@@ -9,14 +9,13 @@ reads the file (see :func:`nfgen.cli`), so that everything here is testable on b
 
 from __future__ import annotations
 
+import difflib
 import hashlib
 import math
 import re
 import tomllib
 from dataclasses import dataclass, fields
 from importlib import resources
-
-import numpy as np
 
 from nfgen.errors import WorldError
 
@@ -31,6 +30,14 @@ KAPPA_MIN, KAPPA_MAX = 1.0, 1000.0
 #: Coordinates and lengths are bounded so that the obstacle product, renormalised every
 #: few obstacles in generated code, cannot overflow even in single precision.
 MAX_LENGTH = 1.0e4
+#: Range of every quantity that must be > 0 (radii, gains, saddle and robot constants):
+#: they are printed as single-precision literals, which must stay finite and normal.
+MIN_POSITIVE, MAX_POSITIVE = 1.0e-30, 1.0e30
+#: Keys, strings and parser messages are shortened to this many characters in messages.
+_SHOW_CHARS = 40
+
+_UTF8_BOM = b"\xef\xbb\xbf"
+_BARE_KEY_RE = re.compile(r"^[A-Za-z0-9_-]+$")
 
 _NAME_RE = re.compile(r"^[a-z][a-z0-9_]{0,31}$")
 
@@ -74,8 +81,8 @@ class Saddle:
     """
 
     eps_s: float
-    a1: float = 0.2
-    a2: float = 1.0
+    a1: float = 0.25
+    a2: float = 2.0
     w: float = 2.0 * math.pi
     b1: float = 0.05
 
@@ -186,18 +193,43 @@ def parse_world(data: bytes, source: str = "<world>", name: str | None = None) -
             "a world file holds a few tables and at most 4096 obstacles; check it is the "
             "right file",
         )
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
+    if data.startswith((b"\xff\xfe", b"\xfe\xff")):
         raise WorldError(
             source,
-            f"byte 0x{data[exc.start]:02x} at offset {exc.start} is not valid UTF-8",
+            "file starts with a UTF-16 or UTF-32 byte-order mark",
+            "save the file as UTF-8 text",
+        )
+    # A UTF-8 byte-order mark (as some Windows editors write) is accepted and skipped:
+    # TOML itself does not allow it.
+    body = data[len(_UTF8_BOM) :] if data.startswith(_UTF8_BOM) else data
+    try:
+        text = body.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        offset = exc.start + len(data) - len(body)
+        line = data.count(b"\n", 0, offset) + 1
+        raise WorldError(
+            source,
+            f"byte 0x{data[offset]:02x} at offset {offset} is not valid UTF-8 (line {line})",
             "save the file as UTF-8 text",
         ) from None
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise WorldError(source, f"TOML syntax error: {exc}", "correct the TOML syntax") from None
+        raise WorldError(
+            source, f"TOML syntax error: {_clip(str(exc), 160)}", "correct the TOML syntax"
+        ) from None
+    except ValueError as exc:  # int() refusing a literal of more than 4300 digits
+        raise WorldError(
+            source,
+            f"a number cannot be read: {_clip(str(exc).split(';')[0], 120)}",
+            "write numbers with at most 17 significant digits",
+        ) from None
+    except RecursionError:
+        raise WorldError(
+            source,
+            "arrays or inline tables are nested too deeply to parse",
+            "a world file needs no nesting deeper than [x, y] arrays in tables",
+        ) from None
 
     name = check_name(name if name is not None else world_name_from_filename(source))
     world = _build(doc, source, name)
@@ -212,13 +244,23 @@ def parse_world(data: bytes, source: str = "<world>", name: str | None = None) -
 
 
 def _build(doc: dict, source: str, name: str) -> World:
-    for table in doc:
-        if table not in _SCHEMA:
+    known = ", ".join("[" + t + "]" for t in _SCHEMA)
+    for table, value in doc.items():
+        if table in _SCHEMA:
+            continue
+        if isinstance(value, dict) or (
+            isinstance(value, list) and value and all(isinstance(v, dict) for v in value)
+        ):
             raise WorldError(
-                f"{source}: [{table}]",
+                f"{source}: [{_show_key(table)}]",
                 "unknown table",
-                f"remove it; known tables are {', '.join('[' + t + ']' for t in _SCHEMA)}",
+                f"{_did_you_mean(table, _SCHEMA, '[{}]')}remove it; known tables are {known}",
             )
+        raise WorldError(
+            f"{source}: {_show_key(table)}",
+            "unknown top-level key (every value belongs in a table)",
+            f"remove it or move it into its table; known tables are {known}",
+        )
     for table in _REQUIRED_TABLES:
         if table not in doc:
             raise WorldError(
@@ -247,7 +289,7 @@ def _build(doc: dict, source: str, name: str) -> World:
     if not isinstance(raw_obstacles, list) or not all(isinstance(o, dict) for o in raw_obstacles):
         raise WorldError(
             f"{source}: obstacle",
-            "expected an array of tables",
+            f"expected an array of tables, got {_kind(raw_obstacles)}",
             "write each obstacle as a [[obstacle]] table",
         )
     if len(raw_obstacles) > MAX_OBSTACLES:
@@ -273,8 +315,6 @@ def _build(doc: dict, source: str, name: str) -> World:
         obstacles.append(Obstacle(center=vals["center"], radius=radius, margin=margin))
 
     g = _values(table_of("gains"), "gains", source)
-    for key in _SCHEMA["gains"]:
-        _positive(g, key, "gains", source)
     if not KAPPA_MIN <= g["kappa"] <= KAPPA_MAX:
         raise WorldError(
             f"{source}: [gains].kappa",
@@ -282,6 +322,8 @@ def _build(doc: dict, source: str, name: str) -> World:
             "below 1 the NF's Hessian is unbounded at the goal, above 1000 V is a step; "
             "the paper uses 5",
         )
+    for key in _SCHEMA["gains"]:
+        _positive(g, key, "gains", source)
     gains = Gains(**g)
 
     s = _values(table_of("saddle"), "saddle", source)
@@ -317,6 +359,28 @@ def _build(doc: dict, source: str, name: str) -> World:
     )
 
 
+def _clip(text: str, limit: int = _SHOW_CHARS) -> str:
+    """``text`` shortened in the middle to at most about ``limit`` characters."""
+    if len(text) <= limit:
+        return text
+    return f"{text[: limit * 2 // 3]}...({len(text)} characters)...{text[-(limit // 3) :]}"
+
+
+def _show_key(key: str) -> str:
+    """A key or table name as it can be shown in a one-line message (quoted if unusual)."""
+    if _BARE_KEY_RE.match(key) and len(key) <= _SHOW_CHARS:
+        return key
+    # Quoted keys may be huge or hold newlines and control characters: show them escaped.
+    escaped = key[:_SHOW_CHARS].encode("unicode_escape").decode("ascii").replace('"', '\\"')
+    more = f"...({len(key)} characters)" if len(key) > _SHOW_CHARS else ""
+    return f'"{escaped}{more}"'
+
+
+def _did_you_mean(word: str, choices: object, form: str = "{}") -> str:
+    close = difflib.get_close_matches(word.lower(), list(choices), n=1, cutoff=0.75)
+    return f"did you mean {form.format(close[0])}? otherwise " if close else ""
+
+
 def _kind(value: object) -> str:
     if isinstance(value, bool):
         return "a boolean"
@@ -325,14 +389,21 @@ def _kind(value: object) -> str:
     if isinstance(value, list):
         return f"an array of {len(value)}"
     if isinstance(value, str):
-        return f"the string {value!r}"
-    return type(value).__name__
+        return f"the string {_clip(repr(value))}"
+    if isinstance(value, int | float):
+        return f"the number {_clip(repr(value))}"
+    return f"a TOML {type(value).__name__} ({value})"
 
 
 def _number(value: object, place: str, fix: str) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise WorldError(place, f"expected a number, got {_kind(value)}", fix)
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:
+        raise WorldError(
+            place, f"integer of {value.bit_length()} bits is too large for a number", fix
+        ) from None
     if not math.isfinite(x):
         raise WorldError(place, f"must be finite, got {value!r}", fix)
     return x
@@ -346,10 +417,11 @@ def _values(
     prefix = f"{source}: [[{name}]] {where}" if where else f"{source}: [{name}]"
     for key in table:
         if key not in schema:
+            shown = _show_key(key)
             raise WorldError(
-                f"{prefix}.{key}" if not where else f"{prefix}: {key}",
+                f"{prefix}.{shown}" if not where else f"{prefix}: {shown}",
                 "unknown key",
-                f"remove it; [{name}] takes {', '.join(schema)}",
+                f"{_did_you_mean(key, schema)}remove it; [{name}] takes {', '.join(schema)}",
             )
     optional = _OPTIONAL_KEYS.get(name, set())
     out: dict = {}
@@ -379,15 +451,23 @@ def _describe(kind: str) -> str:
 
 def _positive(vals: dict, key: str, table: str, source: str, where: str = "") -> float:
     value = vals[key]
+    place = f"{source}: [[{table}]] {where}: {key}" if where else f"{source}: [{table}].{key}"
+    fix = _HINT.get(key, f"set a positive {key}")
     if value <= 0:
-        place = f"{source}: [[{table}]] {where}: {key}" if where else f"{source}: [{table}].{key}"
+        raise WorldError(place, f"must be > 0, got {value!r}", fix)
+    if not MIN_POSITIVE <= value <= MAX_POSITIVE:
         raise WorldError(
-            place, f"must be > 0, got {value!r}", _HINT.get(key, f"set a positive {key}")
+            place,
+            f"must lie in [{MIN_POSITIVE:g}, {MAX_POSITIVE:g}] to stay finite and "
+            f"nonzero in single-precision code, got {value!r}",
+            fix,
         )
     return value
 
 
 def _check_geometry(world: World) -> None:
+    import numpy as np  # here, not at import: the CLI starts faster
+
     src = world.source
     ws = world.workspace
     c0 = np.array(ws.center)
@@ -411,11 +491,15 @@ def _check_geometry(world: World) -> None:
         bad = np.nonzero(dist0 + rho >= ws.radius)[0]
         if bad.size:
             i = int(bad[0])
-            crossing = dist0[i] - rho[i] < ws.radius
+            if dist0[i] + ws.radius <= rho[i]:
+                relation = "encloses the whole workspace"
+            elif dist0[i] - rho[i] < ws.radius:
+                relation = "crosses or touches the workspace boundary"
+            else:
+                relation = "lies outside the workspace boundary"
             raise WorldError(
                 f"{src}: [[obstacle]] #{i + 1} of {n} (center {list(world.obstacles[i].center)})",
-                ("crosses or touches" if crossing else "lies outside")
-                + f" the workspace boundary (distance to workspace centre {dist0[i]:g} + "
+                f"{relation} (distance to workspace centre {dist0[i]:g} + "
                 f"radius + margin {rho[i]:g} >= workspace radius {ws.radius:g})",
                 "move the obstacle inwards, shrink it, or enlarge [workspace].radius",
             )
@@ -450,9 +534,11 @@ def _check_geometry(world: World) -> None:
             "put the goal strictly inside [workspace]",
         )
     for i, o in enumerate(world.obstacles, start=1):
-        if math.hypot(gx - o.center[0], gy - o.center[1]) <= o.rho:
+        d = math.hypot(gx - o.center[0], gy - o.center[1])
+        if d <= o.rho:
+            where = "on the boundary of" if math.isclose(d, o.rho) else "inside"
             raise WorldError(
                 f"{src}: [goal].pose",
-                f"goal ({gx:g}, {gy:g}) lies inside obstacle #{i} (radius + margin {o.rho:g})",
+                f"goal ({gx:g}, {gy:g}) lies {where} obstacle #{i} (radius + margin {o.rho:g})",
                 "move the goal into free space or move the obstacle",
             )

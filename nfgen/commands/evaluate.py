@@ -4,10 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-import mpmath
-
 from nfgen.cli import add_world_argument, command, emit, load_world, parse_numbers
-from nfgen.derive.codegen.layout import RETURN_CODES
 from nfgen.errors import UsageError
 
 BACKENDS = ("sympy", "c", "c-float", "casadi")
@@ -15,6 +12,10 @@ BACKENDS = ("sympy", "c", "c-float", "casadi")
 
 def evaluate_backend(world, pose: tuple[float, float, float], backend: str, dps: int = 50) -> dict:
     """Outputs at ``pose`` as plain floats (plus exact digits for the sympy reference)."""
+    import mpmath
+
+    from nfgen.derive.codegen.layout import RETURN_CODES
+
     if backend == "sympy":
         from nfgen.derive.reference import evaluate
 

@@ -60,9 +60,9 @@ def setup(p: argparse.ArgumentParser):
 
 
 def run(args: argparse.Namespace) -> int:
+    world = load_world(args.world, args.name)  # before the heavy imports: bad input fails fast
     from nfgen.derive.codegen.bundle import generate_files
 
-    world = load_world(args.world, args.name)
     out = Path(args.out) if args.out else Path("generated") / world.name
     if out.exists() and not out.is_dir():
         raise UsageError("--out", f"{out} exists and is not a directory", "give a directory path")
