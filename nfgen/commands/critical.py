@@ -1,0 +1,107 @@
+"""``nfgen critical-points``: every critical point of V, classified, certified complete."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from nfgen.analysis.critical import CriticalAnalysis, analyse_critical_points
+from nfgen.cli import add_world_argument, command, emit, load_world
+from nfgen.errors import EXIT_CHECK_FAILED, EXIT_OK, UsageError
+
+
+@command(
+    "critical-points",
+    "all critical points of V, classified, certified complete; saddle detection regions",
+)
+def setup(p: argparse.ArgumentParser):
+    add_world_argument(p)
+    p.add_argument(
+        "--eps-s",
+        type=float,
+        default=None,
+        metavar="EPS",
+        help="saddle detection threshold on ||grad V|| for the detection regions "
+        "(default: [saddle].eps_s of the world)",
+    )
+    p.add_argument("--name", help="world name (C prefix); default from the file name")
+    return run
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.eps_s is not None and not (math.isfinite(args.eps_s) and args.eps_s > 0):
+        raise UsageError(
+            "--eps-s", f"must be a positive finite number, got {args.eps_s!r}", "e.g. --eps-s 0.05"
+        )
+    world = load_world(args.world, args.name)
+    result = analyse_critical_points(world, eps_s=args.eps_s)
+    emit(args, result.as_json(), render_text(result))
+    if not result.passed:
+        why = result.certification.failures or ["the Morse count does not hold"]
+        print(f"nfgen critical-points: check failed: {'; '.join(why)}", file=sys.stderr)
+        return EXIT_CHECK_FAILED
+    return EXIT_OK
+
+
+def render_text(result: CriticalAnalysis) -> str:
+    """The human-readable report: a table of points, regions, Morse count, certification."""
+    pts = result.points
+    lines = [
+        f"world {result.world}: {len(pts)} critical point(s), all at theta = goal theta",
+        "",
+        f"{'#':>2}  {'kind':<10} {'x [m]':>19} {'y [m]':>19} {'theta':>8} {'V':>12}  "
+        "Hessian eigenvalues (ascending)",
+    ]
+    for i, p in enumerate(pts, start=1):
+        lam = ", ".join(f"{v: .6g}" for v in p.hessian_eigenvalues)
+        lines.append(
+            f"{i:>2}  {p.kind:<10} {_fixed(p.q[0]):>19} {_fixed(p.q[1]):>19} {p.q[2]:>8.4g} "
+            f"{p.V:>12.6g}  [{lam}]"
+        )
+    saddles = [(i, p) for i, p in enumerate(pts, start=1) if p.detection_region]
+    if saddles:
+        lines += [
+            "",
+            f"saddle detection regions ||grad V|| < {result.eps_s:g} (Sec. 5.1), "
+            "in the plane theta = goal theta:",
+            f"{'#':>2}  {'area [m^2]':>11} {'(linearised)':>12}  {'x range':>19}  "
+            f"{'y range':>19}  semi-axes eps/|lambda| (linearised)",
+        ]
+        for i, p in saddles:
+            r = p.detection_region
+            bb = r.bbox
+            flag = "" if r.bounded else "  (reaches the window edge: unbounded)"
+            if r.shared_with:
+                flag += f"  (same region as {len(r.shared_with)} other critical point(s))"
+            if r.reaches_boundary:
+                flag += "  (reaches a free-space boundary)"
+            lines.append(
+                f"{i:>2}  {r.area:>11.4g} {r.linearised_area:>12.4g}  "
+                f"[{bb[0]:.4f}, {bb[1]:.4f}]  [{bb[2]:.4f}, {bb[3]:.4f}]  "
+                f"[{', '.join(f'{v:.4g}' for v in r.semi_axes)}]{flag}"
+            )
+    m = result.morse
+    lines += [
+        "",
+        f"Morse count (Poincare-Hopf): minima - saddles + maxima = {m.minima} - {m.saddles} "
+        f"+ {m.maxima} = {m.index_sum}; 1 - N = {m.euler_characteristic}: "
+        + ("holds" if m.holds else "DOES NOT HOLD")
+        + (f" ({m.degenerate} degenerate)" if m.degenerate else ""),
+    ]
+    c = result.certification
+    lines.append(
+        f"certification: {'passed' if c.passed else 'FAILED'}: {c.boxes_examined} boxes examined, "
+        f"{c.excluded_outside} outside the free space, {c.excluded_interval} excluded by the "
+        f"interval test, {c.certified_unique} inside uniqueness boxes, {c.unresolved} "
+        f"unresolved; {c.roots_certified}/{c.roots} roots certified unique (Krawczyk)"
+    )
+    lines.extend(f"  failure: {f}" for f in c.failures)
+    lines.append(f"time: {result.seconds['total']:.2f} s")
+    return "\n".join(lines)
+
+
+def _fixed(v: float) -> str:
+    """15 decimals; values that round to zero print as 0 (no '-0.000...')."""
+    text = f"{v:.15f}"
+    return text.lstrip("-") if float(text) == 0 else text
