@@ -179,11 +179,47 @@ def _chunk(args: tuple) -> dict:
     }
 
 
+def newton_critical_points(world: World, grid: int = 60) -> list[tuple[float, float, float]]:
+    """Critical points located by Newton on the generated C's grad V (theta = goal theta).
+
+    For exclusion balls only: it scales to worlds where the polynomial system of
+    nfgen.analysis.critical overflows (hundreds of obstacles), but proves nothing.
+    """
+    from nfgen.runtime.bindings import NfLibrary
+
+    lib = NfLibrary(world, "double")
+    ws, th = world.workspace, world.goal[2]
+    found: list[np.ndarray] = []
+    for sx in np.linspace(-ws.radius, ws.radius, grid):
+        for sy in np.linspace(-ws.radius, ws.radius, grid):
+            p = np.array([ws.center[0] + sx, ws.center[1] + sy])
+            for _ in range(40):
+                code, out = lib.evaluate((p[0], p[1], th))
+                if code != 0:
+                    break
+                g = np.array(out["grad"][:2])
+                h = np.array(out["hess"])[:2, :2]
+                try:
+                    step = np.linalg.solve(h, g)
+                except np.linalg.LinAlgError:
+                    break
+                norm = float(np.linalg.norm(step))
+                p = p - step * min(1.0, 0.05 * ws.radius / max(norm, 1e-300))
+                if norm < 1e-13 * ws.radius:
+                    if all(np.linalg.norm(p - f) > 1e-7 for f in found):
+                        found.append(p.copy())
+                    break
+    return [(float(p[0]), float(p[1]), th) for p in found]
+
+
 def measure(n: int, kappa: float, poses: int, workers: int, seed: int = 1) -> dict:
     world = world_for(n, kappa)
-    from nfgen.analysis.critical import find_critical_points
+    if n <= 64:
+        from nfgen.analysis.critical import find_critical_points
 
-    crit = [tuple(c.q) for c in find_critical_points(world)]
+        crit = [tuple(c.q) for c in find_critical_points(world, regions=False)]
+    else:
+        crit = newton_critical_points(world)
     qs = sample_poses(world, poses, seed, exclude=crit)
     chunks = [qs[i :: workers * 4] for i in range(workers * 4)]
     t0 = time.perf_counter()

@@ -6,17 +6,23 @@ cancellation of 1/beta_i^2 terms near a boundary) and divides 0/0 (on a boundary
 goal, where g = 0). Generated code evaluates the same functions in this form instead:
 
 1. **Goal block** - C, grad C, H(C) of eq. (5), by SymPy from :func:`nf.attraction`.
-2. **Product of obstacle functions, as a loop** - the aggregate (beta, grad beta,
-   H(beta)) is accumulated factor by factor with the product rule, which SymPy derives
-   for one generic factor; no division, so exact on boundaries. Generated code applies the
-   update in a loop over parameter arrays and rescales the aggregate by a power of two
-   every few factors, keeping the exponent ``E`` apart: the state holds
-   (beta, grad beta, H beta) / 2^E, which cannot overflow.
+2. **Product of obstacle functions, as a loop** - one pass over the factors beta_0 ..
+   beta_N (SymPy derives a generic factor's value and derivatives). All but the
+   *nearest* factor (smallest beta_i / (|r - c_i|^2 + rho_i^2)) go into the
+   log-derivative sums S = sum grad beta_i / beta_i and T = sum H log beta_i (one
+   division each, derived by SymPy from log F) and into their product, rescaled by a
+   power of two every few factors with the exponent ``E`` kept apart, so it cannot
+   overflow. The nearest factor f_k is kept aside and recomputed with error-free
+   transformations (:class:`circle`): the log-derivative form would cancel like 1/f_k^2
+   near its boundary, and there beta = f_k R is multiplied out by the product rule
+   instead (exact on the boundary itself, f_k = 0). Two obstacles cannot both be that
+   close: they are disjoint.
 3. **Head** - with D = C^kappa + beta, s = C^kappa / D and q = beta / D computed from
    logarithms (never forming C^kappa or beta), W = D^(-1/kappa):
 
        V     = C W
        grad V = W [q grad C - (C/kappa) g],                  g = grad beta / D
+                                    = (R/D) (f_k S + grad f_k)
        H(V)  = W [q H(C) - (C/kappa) G - (kappa+1) q (s/C) grad C grad C^T
                   + (s - q/kappa)(grad C g^T + g grad C^T) + C (kappa+1)/kappa^2 g g^T],
                                                             G = H(beta) / D
@@ -26,9 +32,10 @@ goal, where g = 0). Generated code evaluates the same functions in this form ins
    nor on a boundary (q = 0). :func:`head_identity_residual` proves these equal the
    chain rule on eq. (4).
 4. **Controls** - eqs. (7)-(10) and (31). b = -b_bar L^T grad V / h(g) is 0/0 where g = 0;
-   the control only needs b times gamma, which tends to 0 there. It is computed as
-   b e_i = -b_bar L^T grad V (e_i / sqrt g) / (g sqrt g + eps_g), with e = B^T grad V and
-   |e_i / sqrt g| <= sqrt g, which is exact for g > 0 and gives u = 0 at g = 0.
+   the control only needs b times gamma, which tends to 0 there. With
+   h(g) = sqrt(g) (g sqrt(g) + eps_g), b = -b_bar L^T grad V / (sg (g sg + eps_g)),
+   sg = sqrt(max(g, TINY)): exact for g >= TINY, and at g = 0 b is finite while
+   gamma = 0, so u = 0.
 
 ``TINY`` (the smallest normal number of the target precision) only guards logarithms
 and square roots of exact zeros; it does not perturb any value above it.
@@ -53,6 +60,7 @@ from nfgen.derive.symbols import (
     gtheta,
     gx,
     gy,
+    k_w,
     kappa,
     theta,
     x,
@@ -61,9 +69,18 @@ from nfgen.derive.symbols import (
 
 TINY = sp.Symbol("TINY", positive=True)
 LN2 = sp.Symbol("LN2", positive=True)
-#: The loop-carried aggregate: beta, grad beta (x, y) and H(beta) (xx, xy, yy), / 2^E.
-STATE = sp.symbols("P G_x G_y H_xx H_xy H_yy", real=True)
+#: Aggregate of the factors other than the nearest: log-derivative sums and their product.
+SUMS = sp.symbols("S_x S_y T_xx T_xy T_yy", real=True)
+SUM_NAMES = ("S_x", "S_y", "T_xx", "T_xy", "T_yy")
+PROD = sp.Symbol("PROD", positive=True)  # prod of those factors / 2^E
 E_SCALE = sp.Symbol("E", real=True)
+#: The nearest factor (the one treated exactly), value and derivatives.
+NEAREST = sp.symbols("k_f k_f_x k_f_y k_f_xx k_f_xy k_f_yy", real=True)
+#: log of the nearest factor (0 when there is none), and whether there is one (0 or 1).
+LOG_NEAREST = sp.Symbol("LK", real=True)
+NEAR_FLAG = sp.Symbol("NEAR", real=True)
+#: A product state for the product rule (value, gradient, Hessian of an unknown P(x, y)).
+STATE = sp.symbols("P G_x G_y H_xx H_xy H_yy", real=True)
 #: Names of the head's inputs taken from the goal block.
 GOAL_OUTPUTS = (
     "C",
@@ -127,7 +144,11 @@ def _translated(expr: sp.Expr, origin: tuple[sp.Expr, sp.Expr, sp.Expr | None]) 
 
 
 def goal_block() -> Block:
-    """C, its derivatives (eqs. 5, 12, 25), ||q|| relative to the goal, cos and sin of theta."""
+    """C, its derivatives (eqs. 5, 12, 25), ||q|| relative to the goal, cos and sin of theta.
+
+    Powers of 1/(k_w + ||r||^2) are written with one local reciprocal, so that the
+    derivatives cost one division, not three.
+    """
     c, (dx, dy, dth), local_defs = _translated(nf.attraction(), (gx, gy, gtheta))
     out: list[tuple[str, sp.Expr]] = [("C", c)]
     tag = {dx: "x", dy: "y", dth: "t"}
@@ -136,16 +157,26 @@ def goal_block() -> Block:
     for i, vi in enumerate(offsets):
         for vj in offsets[i:]:
             out.append((f"C_{tag[vi]}{tag[vj]}", sp.diff(c, vi, vj)))
+    denom = k_w + dx**2 + dy**2
+    ik = _local("ik")
+
+    def reciprocal(e: sp.Expr) -> sp.Expr:
+        return e.replace(
+            lambda t: t.is_Pow and t.base == denom and t.exp.is_Integer and t.exp < 0,
+            lambda t: ik ** (-t.exp),
+        )
+
+    out = [(n, reciprocal(e)) for n, e in out]
     out += [
         ("nq", sp.sqrt(dx**2 + dy**2 + dth**2)),
         ("cth", sp.cos(theta)),
         ("sth", sp.sin(theta)),
     ]
-    return Block("goal", local_defs, tuple(out))
+    return Block("goal", (*local_defs, (ik, 1 / denom)), tuple(out))
 
 
 FACTOR = sp.symbols("f f_x f_y f_xx f_xy f_yy", real=True)
-STATE_NAMES = ("P", "G_x", "G_y", "H_xx", "H_xy", "H_yy")
+FACTOR_NAMES = ("f", "f_x", "f_y", "f_xx", "f_xy", "f_yy")
 
 
 def _factor_derivatives(f: sp.Expr, dx: sp.Symbol, dy: sp.Symbol) -> tuple[sp.Expr, ...]:
@@ -189,20 +220,75 @@ class circle(sp.Function):  # lower case: printed as the C helper nf_circle
         return (px_ - cx) ** 2 + (py_ - cy) ** 2 - r**2
 
 
-def workspace_block() -> Block:
-    """The aggregate's initial value: beta_0 of eq. (3) and its derivatives."""
-    f, (dx, dy), local_defs = _translated(nf.workspace_function(*WORKSPACE), (*WORKSPACE[:2], None))
-    vals = list(_factor_derivatives(f, dx, dy))
-    vals[0] = -circle(x, WORKSPACE[0], y, WORKSPACE[1], WORKSPACE[2])
-    return Block("workspace", local_defs, tuple(zip(STATE_NAMES, vals, strict=True)))
+def factor_block(kind: str) -> Block:
+    """One factor of beta and its derivatives: the workspace's (3) or an obstacle's (2).
+
+    Outputs ``f .. f_yy`` and ``den`` = |r - c|^2 + r^2: f/den is the relative size that
+    decides which factor is the nearest (where the log-derivative would cancel).
+    """
+    if kind == "workspace":
+        expr, origin = nf.workspace_function(*WORKSPACE), WORKSPACE
+    elif kind == "obstacle":
+        expr, origin = nf.obstacle_function(*OBSTACLE), OBSTACLE
+    else:
+        raise ValueError(kind)
+    f, (dx, dy), local_defs = _translated(expr, (*origin[:2], None))
+    vals = _factor_derivatives(f, dx, dy)
+    den = dx**2 + dy**2 + origin[2] ** 2
+    return Block(kind, local_defs, (*zip(FACTOR_NAMES, vals, strict=True), ("den", den)))
+
+
+def accurate_factor(kind: str) -> sp.Expr:
+    """The nearest factor's value recomputed with :class:`circle` (error-free near it)."""
+    if kind == "workspace":
+        return -circle(x, WORKSPACE[0], y, WORKSPACE[1], WORKSPACE[2])
+    return circle(x, OBSTACLE[0], y, OBSTACLE[1], OBSTACLE[2])
+
+
+def log_derivative() -> tuple[sp.Expr, ...]:
+    """Contribution of one factor F to S = grad log beta and T = H log beta, by SymPy.
+
+    In terms of FACTOR, ``inv`` = 1/f and ``g_x``, ``g_y`` = grad f / f.
+    """
+    ff = sp.Function("F")(x, y)
+    lf = sp.log(ff)
+    derivs = (
+        sp.diff(lf, x),
+        sp.diff(lf, y),
+        sp.diff(lf, x, 2),
+        sp.diff(lf, x, y),
+        sp.diff(lf, y, 2),
+    )
+    subs = {
+        sp.Derivative(ff, (x, 2)): FACTOR[3],
+        sp.Derivative(ff, x, y): FACTOR[4],
+        sp.Derivative(ff, (y, 2)): FACTOR[5],
+        sp.Derivative(ff, x): FACTOR[1],
+        sp.Derivative(ff, y): FACTOR[2],
+    }
+    inv, gx_, gy_ = _local("inv"), _local("g_x"), _local("g_y")
+    grad_subs = {FACTOR[1]: gx_ / inv, FACTOR[2]: gy_ / inv}
+    return tuple(sp.expand(d.subs(subs).subs(ff, 1 / inv).xreplace(grad_subs)) for d in derivs)
+
+
+def fold_block() -> Block:
+    """Add one factor (not the nearest) to the log-derivative sums.
+
+    Locals inv = 1/f and g = grad f / f, so that one division and two products serve all
+    five sums.
+    """
+    inv, gx_, gy_ = _local("inv"), _local("g_x"), _local("g_y")
+    return Block(
+        "fold",
+        ((inv, 1 / FACTOR[0]), (gx_, FACTOR[1] * inv), (gy_, FACTOR[2] * inv)),
+        tuple(zip(SUM_NAMES, log_derivative(), strict=True)),
+    )
 
 
 def product_update() -> tuple[sp.Expr, ...]:
-    """New aggregate after multiplying by a factor - the product rule, derived by SymPy.
+    """Value and derivatives of P F for unknown P, F: the product rule, derived by SymPy.
 
-    The old aggregate and the factor are unknown functions of (x, y); SymPy
-    differentiates their product and the state (STATE) and factor (FACTOR) symbols are
-    substituted for their values and derivatives.
+    Returned in terms of STATE (P and its derivatives) and FACTOR (F and its).
     """
     pf, ff = sp.Function("P")(x, y), sp.Function("F")(x, y)
     derivs = _factor_derivatives(pf * ff, x, y)
@@ -221,28 +307,6 @@ def product_update() -> tuple[sp.Expr, ...]:
     return tuple(d.xreplace(subs) for d in derivs)
 
 
-def obstacle_block() -> Block:
-    """One loop iteration: the aggregate times obstacle function (2), and the factor
-    itself (negative means the pose is inside that obstacle)."""
-    f, (dx, dy), local_defs = _translated(nf.obstacle_function(*OBSTACLE), (*OBSTACLE[:2], None))
-    fvals = list(_factor_derivatives(f, dx, dy))
-    fvals[0] = circle(x, OBSTACLE[0], y, OBSTACLE[1], OBSTACLE[2])
-    # Constant derivatives (here the second ones) are folded in; the rest stay locals.
-    locals_ = list(local_defs)
-    fold: dict[sp.Symbol, sp.Expr] = {}
-    for sym, val in zip(FACTOR, fvals, strict=True):
-        if val.is_number:
-            fold[sym] = val
-        else:
-            locals_.append((sym, val))
-    new = [e.xreplace(fold) for e in product_update()]
-    return Block(
-        "obstacle",
-        tuple(locals_),
-        (("beta_i", FACTOR[0]), *zip(STATE_NAMES, new, strict=True)),
-    )
-
-
 def _goal_symbols() -> dict[str, sp.Symbol]:
     return {n: sp.Symbol(n, real=True) for n in GOAL_OUTPUTS}
 
@@ -250,8 +314,9 @@ def _goal_symbols() -> dict[str, sp.Symbol]:
 def head_block() -> Block:
     """V, grad V, H(V) (6 unique entries), ||grad V|| and both controls, jointly.
 
-    Inputs: the goal block's outputs, the normalised aggregate (STATE, scale exponent E)
-    and the gains. The bounded ratios are locals, so that SymPy cannot fold their
+    Inputs: the goal block's outputs, the log-derivative sums of the factors other than
+    the nearest (SUMS) with their product (PROD, scale exponent E), the nearest factor
+    (NEAREST) and the gains. The bounded ratios are locals, so that SymPy cannot fold their
     products into extra exponentials.
     """
     gs = _goal_symbols()
@@ -264,7 +329,7 @@ def head_block() -> Block:
             [gs["C_xt"], gs["C_yt"], gs["C_tt"]],
         ]
     )
-    p, gx_, gy_, hxx, hxy, hyy = STATE
+    sx, sy, txx, txy, tyy = SUMS
     defs: list[tuple[sp.Symbol, sp.Expr]] = []
 
     def let(name: str, expr: sp.Expr) -> sp.Symbol:
@@ -272,22 +337,42 @@ def head_block() -> Block:
         defs.append((sym, expr))
         return sym
 
-    # la = log(C^kappa / 2^E), lp = log(beta / 2^E); D / 2^E = e^m (1 + e).
+    # beta = f_k R with f_k the nearest factor and R the product of the others, of which
+    # only log R and the log-derivative sums S = grad R / R, T = H log R are known. Far
+    # from every boundary there is no nearest factor: f_k = 1, its derivatives 0, NEAR = 0.
+    kf = NEAREST[0]
+    lr = let("lR", sp.log(PROD) + E_SCALE * LN2)  # log R
     cc = let("cc", sp.Max(c, TINY))
-    la = let("la", kappa * sp.log(cc) - E_SCALE * LN2)
-    lp = let("lp", sp.log(sp.Max(p, TINY)))
-    has_p = let("has_p", sp.StrictGreaterThan(p, 0))
+    la = let("la", kappa * sp.log(cc))  # log C^kappa
+    lp = let("lp", LOG_NEAREST + lr)  # log beta
+    has_p = let("has_p", sp.StrictGreaterThan(kf, 0))
     t_big = let("t_big", sp.Or(sp.Not(has_p), sp.GreaterThan(la, lp)))
     e = let("e", sp.Piecewise((sp.exp(-sp.Abs(la - lp)), has_p), (0, True)))
     m = let("m", sp.Piecewise((sp.Max(la, lp), has_p), (la, True)))
     inv = let("inv", 1 / (1 + e))
     s = let("s", sp.Piecewise((1, t_big), (e, True)) * inv)  # C^kappa / D
     q = let("q", sp.Piecewise((e, t_big), (1, True)) * inv)  # beta / D
-    ld = let("ld", m + log1p(e))  # log(D / 2^E)
-    r = let("r", sp.exp(-ld))  # 2^E / D
-    w = let("w", sp.exp(-(ld + E_SCALE * LN2) / kappa))  # D^(-1/kappa)
-    g = sp.Matrix([let("gb_x", gx_ * r), let("gb_y", gy_ * r), 0])  # grad beta / D
-    hbxx, hbxy, hbyy = let("hb_xx", hxx * r), let("hb_xy", hxy * r), let("hb_yy", hyy * r)
+    ld = let("ld", m + log1p(e))  # log D
+    # R / D: q itself when there is no nearest factor (f_k = 1), else from logs (q/f_k
+    # could underflow where both are tiny).
+    qr = let("qR", sp.Piecewise((sp.exp(lr - ld), sp.Ne(NEAR_FLAG, 0)), (q, True)))
+    w = let("w", sp.exp(-ld / kappa))  # D^(-1/kappa)
+    # (grad beta, H beta) / R by the product rule on f_k R, with grad R / R = S and
+    # H R / R = T + S S^T; times R / D.
+    rstate = {
+        STATE[0]: 1,
+        STATE[1]: sx,
+        STATE[2]: sy,
+        STATE[3]: txx + sx * sx,
+        STATE[4]: txy + sx * sy,
+        STATE[5]: tyy + sy * sy,
+    }
+    fk = dict(zip(FACTOR, NEAREST, strict=True))
+    prod = [d.xreplace(rstate).xreplace(fk) for d in product_update()]
+    g = sp.Matrix([let("gb_x", qr * prod[1]), let("gb_y", qr * prod[2]), 0])  # grad beta / D
+    hbxx, hbxy, hbyy = (
+        let(n, qr * v) for n, v in zip(("hb_xx", "hb_xy", "hb_yy"), prod[3:], strict=True)
+    )
     hb = sp.Matrix([[hbxx, hbxy, 0], [hbxy, hbyy, 0], [0, 0, 0]])  # H(beta) / D
     s_over_c = let("s_c", s / cc)
 
@@ -298,7 +383,17 @@ def head_block() -> Block:
     out += [(f"hess_{i}{j}", hess[i, j]) for i in range(3) for j in range(i, 3)]
     out.append(("grad_norm", sp.sqrt(grad.dot(grad))))
     out += control_outputs(grad, gs, let)
-    return Block("head", tuple(defs), tuple(out))
+    # Divide by kappa once: every 1/kappa^n becomes a power of one local reciprocal.
+    rk = _local("rk")
+
+    def reciprocal(e: sp.Expr) -> sp.Expr:
+        return e.replace(
+            lambda t: t.is_Pow and t.base == kappa and t.exp.is_Integer and t.exp < 0,
+            lambda t: rk ** (-t.exp),
+        )
+
+    defs = [(rk, 1 / kappa)] + [(n, reciprocal(e)) for n, e in defs]
+    return Block("head", tuple(defs), tuple((n, reciprocal(e)) for n, e in out))
 
 
 def stable_derivatives(
@@ -340,12 +435,12 @@ def control_outputs(grad: sp.Matrix, gs: dict[str, sp.Symbol], let) -> list[tupl
     g = let("g", sp.sqrt(g2))
     sg = let("sg", sp.sqrt(sp.Max(g, TINY)))
     lv = let("lv", sth * grad[0] - cth * grad[1])  # L^T grad V
-    bfac = let("bsg", -b_bar * lv / (g * sg + eps_g))  # b * sqrt(g)
+    bfac = let("bs", -b_bar * lv / (sg * (g * sg + eps_g)))  # b, where g > 0
     gain_new = let("gam", (nq + eps_e) / (g2 + eps_f))
     out = []
     for tag, gain in (("new", gain_new), ("ref", sp.Integer(1))):
-        out.append((f"u_{tag}_v", -gain * (a * e1 + bfac * e2 / sg)))
-        out.append((f"u_{tag}_w", -gain * (a * e2 - bfac * e1 / sg)))
+        out.append((f"u_{tag}_v", -gain * (a * e1 + bfac * e2)))
+        out.append((f"u_{tag}_w", -gain * (a * e2 - bfac * e1)))
     return out
 
 

@@ -7,10 +7,10 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+
 from nfgen.derive.codegen import layout
 from nfgen.derive.codegen.c.emit import CNames, emit_c
 from nfgen.runtime.build import FLOAT_FLAGS, build_shared, load
-
 from nfgen.world import World
 
 
@@ -86,9 +86,13 @@ class NfLibrary:
         fn.restype = ctypes.c_int
         return fn
 
+    @cached_property
+    def default_params(self) -> ctypes.Structure:
+        return self.params()
+
     def evaluate(self, pose, params: ctypes.Structure | None = None) -> tuple[int, dict]:
         """Return code and outputs (V, grad, hess 3x3, grad_norm, u_new, u_ref) at ``pose``."""
-        p = params if params is not None else self.params()
+        p = params if params is not None else self.default_params
         q = (self.real * 3)(*pose)
         out = self.EvalOut()
         code = self._eval(ctypes.byref(p), q, ctypes.byref(out))

@@ -17,7 +17,7 @@ from conftest import run_cli
 from nfgen.benchmarks.accuracy import float32_world, sample_poses
 from nfgen.derive.codegen.bundle import generate_files
 from nfgen.derive.codegen.c.emit import emit_c
-from nfgen.derive.reference import evaluate
+from nfgen.derive.reference import evaluate, free_space_violation
 from nfgen.runtime.bindings import NfLibrary
 from nfgen.synthetic import synthetic_world
 from nfgen.world import default_world
@@ -25,21 +25,7 @@ from nfgen.world import default_world
 REPO = Path(__file__).resolve().parents[1]
 STRICT = ["-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror", "-Wshadow"]
 FLOAT = ["-Wdouble-promotion", "-Wfloat-conversion"]
-LIBM = {
-    "exp",
-    "log",
-    "log1p",
-    "sqrt",
-    "sin",
-    "cos",
-    "sincos",
-    "fmax",
-    "fmin",
-    "fabs",
-    "ilogb",
-    "scalbn",
-    "pow",
-}
+LIBM = {"exp", "log", "log1p", "sqrt", "sin", "cos", "sincos", "fabs", "frexp"}
 FORBIDDEN = {"malloc", "calloc", "realloc", "free", "printf", "fprintf", "puts", "abort", "exit"}
 WORLDS = {"paper": default_world(), "syn16": synthetic_world(16, seed=4)}
 
@@ -187,8 +173,8 @@ def test_c_double_float_and_casadi_agree_with_the_reference(world_key) -> None:
         assert _rel(np.asarray(res[1]).ravel(), g) <= 1e-4  # plain polynomial near boundaries
         qf = tuple(float(np.float32(v)) for v in q)
         code, out = flt.evaluate(qf)
-        if code == 3:  # rounding to float moved the pose across a boundary
-            continue
+        if code == 3 or free_space_violation(fworld, qf):
+            continue  # rounding to float moved the pose across a boundary
         gf = [float(v) for v in evaluate(fworld, qf).grad]
         if np.linalg.norm(gf) >= 1e-30:
             assert _rel(out["grad"], gf) <= 1e-4, q

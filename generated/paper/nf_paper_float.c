@@ -3,15 +3,16 @@
  * World "paper", 4 obstacle(s), float precision.
  * Provenance
  *   nfgen 0.1.0, SymPy 1.14.0
- *   template nf.c.jinja sha256:3edb2e381f9a1d6747e4013d73c07c618cbfa4111ceabede8b07991d7658c5d3
- *   world file paper.toml (bundled) sha256:b70423e7030f798f7e4808574d148c0ac6c1688f6e5cb39a61dc37b9a90a328f
- *   derivation sha256:09b199eb91ce8a95e825694a9a4c8019b40389c78f250bc7af400390206bc4ed
+ *   template nf.c.jinja sha256:67da958f66ce454341a25b4e8066ccf9300e728ee78d24f4d7a237e5e8a17b91
+ *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
+ *   derivation sha256:d2a6562be9fde31a39834e5078b6fe3bdbea2fb12dc8728112519271fdf5ab32
  *
- * Formulation (docs/numerics.md): the product of obstacle functions and its first and
- * second derivatives are accumulated by the product rule in a loop, rescaled by a power
- * of two every 4 obstacles (exponent kept in E); the head forms V, grad V
- * and H(V) from bounded ratios computed with logarithms, so that nothing overflows and
- * obstacle boundaries and the goal need no special case.
+ * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
+ * aside and folds the others into log-derivative sums and a product rescaled by a power
+ * of two every 4 obstacles (exponent in E); the nearest factor is recomputed
+ * with error-free transformations and multiplied in by the product rule. The head forms
+ * V, grad V and H(V) from bounded ratios computed with logarithms, so that nothing
+ * overflows and obstacle boundaries and the goal need no special case.
  */
 #include <float.h>
 #include <math.h>
@@ -21,6 +22,8 @@
 #define NF_TINY FLT_MIN
 #define NF_HUGE FLT_MAX
 #define NF_LN2 0.6931472f
+/* A factor f is "near" its boundary when f < NF_NEAR (|r - c|^2 + r^2). */
+#define NF_NEAR 0.015625f
 
 #if defined(FLT_EVAL_METHOD) && FLT_EVAL_METHOD != 0 && FLT_EVAL_METHOD != -1
 #error "nf_circle's error-free transformations need FLT_EVAL_METHOD == 0 (use SSE, not x87)"
@@ -78,8 +81,8 @@ const nf_paper_float_params nf_paper_float_params_default = {
     0.1f,
     0.01f,
     0.01f,
-    0.2f,
-    1.0f,
+    0.25f,
+    2.0f,
     6.2831855f,
     0.05f,
     0.025f,
@@ -106,42 +109,52 @@ static void nf_zero(nf_paper_float_eval_out *out)
 
 static int nf_all_finite(const nf_paper_float_eval_out *out)
 {
-    int k, ok = isfinite(out->V) && isfinite(out->grad_norm);
+    /* x * 0 is 0 for finite x and NaN for Inf or NaN: one test for all outputs, no
+     * branches (and no false alarm from adding large finite values). */
+    float acc = out->V * 0.0f + out->grad_norm * 0.0f;
+    int k;
     for (k = 0; k < 3; ++k) {
-        ok = ok && isfinite(out->grad[k]);
+        acc += out->grad[k] * 0.0f;
     }
     for (k = 0; k < 9; ++k) {
-        ok = ok && isfinite(out->hess[k]);
+        acc += out->hess[k] * 0.0f;
     }
     for (k = 0; k < 2; ++k) {
-        ok = ok && isfinite(out->u_new[k]) && isfinite(out->u_ref[k]);
+        acc += out->u_new[k] * 0.0f + out->u_ref[k] * 0.0f;
     }
-    return ok;
+    return acc == 0.0f;
 }
 
 /* O(1) parameter checks done on every call; NaN fails every comparison. */
 static int nf_gains_ok(const nf_paper_float_params *prm)
 {
-    return prm->kappa >= 1.0f && prm->kappa <= 1000.0f
-        && prm->k_w > 0.0f && prm->k_w <= NF_HUGE
-        && prm->a > 0.0f && prm->a <= NF_HUGE
-        && prm->b_bar > 0.0f && prm->b_bar <= NF_HUGE
-        && prm->eps_g > 0.0f && prm->eps_g <= NF_HUGE
-        && prm->eps_e > 0.0f && prm->eps_e <= NF_HUGE
-        && prm->eps_f > 0.0f && prm->eps_f <= NF_HUGE
-        && isfinite(prm->goal[0]) && isfinite(prm->goal[1]) && isfinite(prm->goal[2])
-        && isfinite(prm->workspace[0]) && isfinite(prm->workspace[1])
-        && prm->workspace[2] > 0.0f && prm->workspace[2] <= 10000.0f;
+    /* & rather than &&: every test runs, without branches. */
+    return (prm->kappa >= 1.0f) & (prm->kappa <= 1000.0f)
+        & (prm->k_w > 0.0f) & (prm->k_w <= NF_HUGE)
+        & (prm->a > 0.0f) & (prm->a <= NF_HUGE)
+        & (prm->b_bar > 0.0f) & (prm->b_bar <= NF_HUGE)
+        & (prm->eps_g > 0.0f) & (prm->eps_g <= NF_HUGE)
+        & (prm->eps_e > 0.0f) & (prm->eps_e <= NF_HUGE)
+        & (prm->eps_f > 0.0f) & (prm->eps_f <= NF_HUGE)
+        & (prm->goal[0] * 0.0f + prm->goal[1] * 0.0f + prm->goal[2] * 0.0f
+              + prm->workspace[0] * 0.0f + prm->workspace[1] * 0.0f == 0.0f)
+        & (prm->workspace[2] > 0.0f) & (prm->workspace[2] <= 10000.0f);
 }
 
 int nf_paper_float_eval(const nf_paper_float_params *prm, const float pose[3],
     nf_paper_float_eval_out *out)
 {
     const float x = pose[0], y = pose[1], theta = pose[2];
-    float P, G_x, G_y, H_xx, H_xy, H_yy;
-    int E = 0;
-    int outside = 0;
-    int i0, i;
+    /* Log-derivative sums and product of the factors (all, or all but the nearest). */
+    float S_x = 0.0f;
+    float S_y = 0.0f;
+    float T_xx = 0.0f;
+    float T_xy = 0.0f;
+    float T_yy = 0.0f;
+    float PROD = 1.0f;
+    /* The nearest factor, if a boundary is near: value and derivatives, its log. */
+    float k_f = 1.0f, k_f_x = 0.0f, k_f_y = 0.0f, k_f_xx = 0.0f, k_f_yy = 0.0f, k_den = 1.0f, LK = 0.0f;
+    int E = 0, k_idx = -1, near = 0, outside = 0, i0, i;
     if (!(isfinite(x) && isfinite(y) && isfinite(theta))) {
         nf_zero(out);
         return NF_PAPER_FLOAT_ERR_INPUT;
@@ -150,94 +163,219 @@ int nf_paper_float_eval(const nf_paper_float_params *prm, const float pose[3],
         nf_zero(out);
         return NF_PAPER_FLOAT_ERR_PARAMS;
     }
-    /* Workspace boundary, eq. (3): the aggregate starts as beta_0 and its derivatives. */
-    {
+    /* Pass 1: every factor into the sums; note a boundary that is near. */
+    /* Workspace boundary, eq. (3). */
+{
         const float p_0x = prm->workspace[0];
         const float p_0y = prm->workspace[1];
         const float rho_0 = prm->workspace[2];
         const float d_x = -p_0x + x;
         const float d_y = -p_0y + y;
-        P = -nf_circle(x, p_0x, y, p_0y, rho_0);
-        G_x = -2.0f*d_x;
-        G_y = -2.0f*d_y;
-        H_xx = -2.0f;
-        H_xy = 0.0f;
-        H_yy = -2.0f;
-    }
-    if (!(P >= 0.0f)) {
-        nf_zero(out);
-        return NF_PAPER_FLOAT_ERR_OUTSIDE;
-    }
+        const float w0 = (rho_0*rho_0);
+        const float w1 = (d_x*d_x) + (d_y*d_y);
+        const float w_f = w0 - w1;
+        const float w_f_x = -2.0f*d_x;
+        const float w_f_y = -2.0f*d_y;
+        const float w_f_xx = -2.0f;
+        const float w_f_yy = -2.0f;
+        const float w_den = w0 + w1;
+        outside |= !(w_f >= 0.0f);
+        if (w_f < NF_NEAR * w_den) {
+            near = 1;
+            k_idx = -1;
+            k_f = w_f;
+            k_den = w_den;
+        }
         {
-            /* Rescale the aggregate by 2^-e so that its largest entry is in [1, 2). */
-            const float m = fmaxf(fmaxf(fmaxf(fabsf(P), fabsf(G_x)), fmaxf(fabsf(G_y), fabsf(H_xx))),
-                fmaxf(fabsf(H_xy), fabsf(H_yy)));
-            if (m > 0.0f && m <= NF_HUGE) {
-                int e = ilogbf(m);
-                float sc;
-                e = e > 120 ? 120 : (e < -120 ? -120 : e);
-                sc = scalbnf(1.0f, -e);
-                P *= sc;
-                G_x *= sc;
-                G_y *= sc;
-                H_xx *= sc;
-                H_xy *= sc;
-                H_yy *= sc;
-                E += e;
-            }
+            const float f = w_f;
+            const float f_x = w_f_x;
+            const float f_y = w_f_y;
+            const float f_xx = w_f_xx;
+            const float f_yy = w_f_yy;
+            const float inv = 1.0f/f;
+            const float g_x = f_x*inv;
+            const float g_y = f_y*inv;
+            S_x += g_x;
+            S_y += g_y;
+            T_xx += f_xx*inv - (g_x*g_x);
+            T_xy += -g_x*g_y;
+            T_yy += f_yy*inv - (g_y*g_y);
+            PROD *= f;
         }
 
-    /* Obstacles, eq. (2): product rule for one factor per iteration, eqs. (6), (13), (26). */
+    }
+    /* Obstacles, eq. (2), eqs. (6), (13), (26) in logarithmic form. */
     for (i0 = 0; i0 < NF_PAPER_FLOAT_N_OBSTACLES; i0 += 4) {
         const int i1 = i0 + 4 < NF_PAPER_FLOAT_N_OBSTACLES ? i0 + 4 : NF_PAPER_FLOAT_N_OBSTACLES;
         for (i = i0; i < i1; ++i) {
-            const float p_x = prm->obstacle[i][0];
-            const float p_y = prm->obstacle[i][1];
-            const float rho = prm->obstacle[i][2];
-            const float d_x = -p_x + x;
-            const float d_y = -p_y + y;
-            const float f = nf_circle(x, p_x, y, p_y, rho);
-            const float f_x = 2.0f*d_x;
-            const float f_y = 2.0f*d_y;
-            const float o0 = 2.0f*P;
-            const float beta_i = f;
-            const float n_P = P*f;
-            const float n_G_x = G_x*f + P*f_x;
-            const float n_G_y = G_y*f + P*f_y;
-            const float n_H_xx = 2.0f*G_x*f_x + H_xx*f + o0;
-            const float n_H_xy = G_x*f_y + G_y*f_x + H_xy*f;
-            const float n_H_yy = 2.0f*G_y*f_y + H_yy*f + o0;
-            outside |= !(beta_i >= 0.0f);
-            P = n_P;
-            G_x = n_G_x;
-            G_y = n_G_y;
-            H_xx = n_H_xx;
-            H_xy = n_H_xy;
-            H_yy = n_H_yy;
-        }
-        {
-            /* Rescale the aggregate by 2^-e so that its largest entry is in [1, 2). */
-            const float m = fmaxf(fmaxf(fmaxf(fabsf(P), fabsf(G_x)), fmaxf(fabsf(G_y), fabsf(H_xx))),
-                fmaxf(fabsf(H_xy), fabsf(H_yy)));
-            if (m > 0.0f && m <= NF_HUGE) {
-                int e = ilogbf(m);
-                float sc;
-                e = e > 120 ? 120 : (e < -120 ? -120 : e);
-                sc = scalbnf(1.0f, -e);
-                P *= sc;
-                G_x *= sc;
-                G_y *= sc;
-                H_xx *= sc;
-                H_xy *= sc;
-                H_yy *= sc;
-                E += e;
+            {
+                const float p_x = prm->obstacle[i][0];
+                const float p_y = prm->obstacle[i][1];
+                const float rho = prm->obstacle[i][2];
+                const float d_x = -p_x + x;
+                const float d_y = -p_y + y;
+                const float o0 = (rho*rho);
+                const float o1 = (d_x*d_x) + (d_y*d_y);
+                const float o_f = -o0 + o1;
+                const float o_f_x = 2.0f*d_x;
+                const float o_f_y = 2.0f*d_y;
+                const float o_f_xx = 2.0f;
+                const float o_f_yy = 2.0f;
+                const float o_den = o0 + o1;
+                outside |= !(o_f >= 0.0f);
+                /* Rare: a boundary within a relative 2^-6; keep the nearest such. */
+                if (o_f < NF_NEAR * o_den && (!near || o_f * k_den < k_f * o_den)) {
+                    near = 1;
+                    k_idx = i;
+                    k_f = o_f;
+                    k_den = o_den;
+                }
+                {
+                    const float f = o_f;
+                    const float f_x = o_f_x;
+                    const float f_y = o_f_y;
+                    const float f_xx = o_f_xx;
+                    const float f_yy = o_f_yy;
+                    const float inv = 1.0f/f;
+                    const float g_x = f_x*inv;
+                    const float g_y = f_y*inv;
+                    S_x += g_x;
+                    S_y += g_y;
+                    T_xx += f_xx*inv - (g_x*g_x);
+                    T_xy += -g_x*g_y;
+                    T_yy += f_yy*inv - (g_y*g_y);
+                    PROD *= f;
+                }
+
             }
         }
+        if (i1 < NF_PAPER_FLOAT_N_OBSTACLES) {
+        /* Before the next block: keep the product's exponent apart, PROD in [0.5, 1). */
+            {
+                int e;
+                PROD = frexpf(PROD, &e);
+                E += e;
+            }
 
+        }
     }
+
     if (outside) {
         nf_zero(out);
         return NF_PAPER_FLOAT_ERR_OUTSIDE;
+    }
+    if (near) {
+        /* Pass 2 (near a boundary only): the sums without the nearest factor, whose
+         * 1/f^2 terms would cancel; it is multiplied in exactly by the product rule. */
+        S_x = 0.0f;
+        S_y = 0.0f;
+        T_xx = 0.0f;
+        T_xy = 0.0f;
+        T_yy = 0.0f;
+        PROD = 1.0f;
+        E = 0;
+    /* Workspace boundary, eq. (3). */
+    if (k_idx >= 0) {
+            const float p_0x = prm->workspace[0];
+            const float p_0y = prm->workspace[1];
+            const float rho_0 = prm->workspace[2];
+            const float d_x = -p_0x + x;
+            const float d_y = -p_0y + y;
+            const float w_f = -(d_x*d_x) - (d_y*d_y) + (rho_0*rho_0);
+            const float w_f_x = -2.0f*d_x;
+            const float w_f_y = -2.0f*d_y;
+            const float w_f_xx = -2.0f;
+            const float w_f_yy = -2.0f;
+            {
+                const float f = w_f;
+                const float f_x = w_f_x;
+                const float f_y = w_f_y;
+                const float f_xx = w_f_xx;
+                const float f_yy = w_f_yy;
+                const float inv = 1.0f/f;
+                const float g_x = f_x*inv;
+                const float g_y = f_y*inv;
+                S_x += g_x;
+                S_y += g_y;
+                T_xx += f_xx*inv - (g_x*g_x);
+                T_xy += -g_x*g_y;
+                T_yy += f_yy*inv - (g_y*g_y);
+                PROD *= f;
+            }
+
+        }
+        /* Obstacles, eq. (2), eqs. (6), (13), (26) in logarithmic form. */
+        for (i0 = 0; i0 < NF_PAPER_FLOAT_N_OBSTACLES; i0 += 4) {
+            const int i1 = i0 + 4 < NF_PAPER_FLOAT_N_OBSTACLES ? i0 + 4 : NF_PAPER_FLOAT_N_OBSTACLES;
+            for (i = i0; i < i1; ++i) {
+                if (i == k_idx) {
+                    continue;
+                }
+                {
+                    const float p_x = prm->obstacle[i][0];
+                    const float p_y = prm->obstacle[i][1];
+                    const float rho = prm->obstacle[i][2];
+                    const float d_x = -p_x + x;
+                    const float d_y = -p_y + y;
+                    const float o_f = (d_x*d_x) + (d_y*d_y) - (rho*rho);
+                    const float o_f_x = 2.0f*d_x;
+                    const float o_f_y = 2.0f*d_y;
+                    const float o_f_xx = 2.0f;
+                    const float o_f_yy = 2.0f;
+                    {
+                        const float f = o_f;
+                        const float f_x = o_f_x;
+                        const float f_y = o_f_y;
+                        const float f_xx = o_f_xx;
+                        const float f_yy = o_f_yy;
+                        const float inv = 1.0f/f;
+                        const float g_x = f_x*inv;
+                        const float g_y = f_y*inv;
+                        S_x += g_x;
+                        S_y += g_y;
+                        T_xx += f_xx*inv - (g_x*g_x);
+                        T_xy += -g_x*g_y;
+                        T_yy += f_yy*inv - (g_y*g_y);
+                        PROD *= f;
+                    }
+
+                }
+            }
+            if (i1 < NF_PAPER_FLOAT_N_OBSTACLES) {
+            /* Before the next block: keep the product's exponent apart, PROD in [0.5, 1). */
+                {
+                    int e;
+                    PROD = frexpf(PROD, &e);
+                    E += e;
+                }
+
+            }
+        }
+
+        if (k_idx < 0) {
+            const float p_0x = prm->workspace[0];
+            const float p_0y = prm->workspace[1];
+            const float rho_0 = prm->workspace[2];
+            const float d_x = -p_0x + x;
+            const float d_y = -p_0y + y;
+            k_f_x = -2.0f*d_x;
+            k_f_y = -2.0f*d_y;
+            k_f_xx = -2.0f;
+            k_f_yy = -2.0f;
+            k_f = -nf_circle(x, p_0x, y, p_0y, rho_0);
+        } else {
+            const float p_x = prm->obstacle[k_idx][0];
+            const float p_y = prm->obstacle[k_idx][1];
+            const float rho = prm->obstacle[k_idx][2];
+            const float d_x = -p_x + x;
+            const float d_y = -p_y + y;
+            k_f_x = 2.0f*d_x;
+            k_f_y = 2.0f*d_y;
+            k_f_xx = 2.0f;
+            k_f_yy = 2.0f;
+            k_f = nf_circle(x, p_x, y, p_y, rho);
+        }
+        LK = k_f > 0.0f ? logf(k_f) : 0.0f;
     }
     /* Attraction C, eq. (5), and the head: V, grad V, H(V), ||grad V||, controls. */
     {
@@ -255,89 +393,88 @@ int nf_paper_float_eval(const nf_paper_float_params *prm, const float pose[3],
         const float d_x = -g_x + x;
         const float d_y = -g_y + y;
         const float d_t = -g_theta + theta;
-        const float g0 = (d_x*d_x);
-        const float g1 = (d_y*d_y);
-        const float g2 = g0 + g1;
-        const float g3 = g2 + k_w;
-        const float g4 = 1.0f/g3;
-        const float g5 = (d_t*d_t);
-        const float g6 = g5*k_w;
-        const float g7 = (1.0f/(g3*g3));
-        const float g8 = g6*g7;
-        const float g9 = 2.0f*g4*k_w;
-        const float g10 = g6/(g3*g3*g3);
-        const float g11 = 4.0f*g10;
-        const float g12 = 1.0f - g8;
-        const float g13 = 4.0f*d_t*g7*k_w;
-        const float C = g2 + g4*g6;
-        const float C_x = -2.0f*d_x*g8 + 2.0f*d_x;
-        const float C_y = -2.0f*d_y*g8 + 2.0f*d_y;
-        const float C_t = d_t*g9;
-        const float C_xx = 2.0f*g0*g11 + 2.0f*g12;
-        const float C_xy = 8.0f*d_x*d_y*g10;
-        const float C_xt = -d_x*g13;
-        const float C_yy = 2.0f*g1*g11 + 2.0f*g12;
-        const float C_yt = -d_y*g13;
-        const float C_tt = g9;
-        const float nq = sqrtf(g2 + g5);
+        const float ik = 1.0f/((d_x*d_x) + (d_y*d_y) + k_w);
+        const float g0 = (d_t*d_t);
+        const float g1 = ik*k_w;
+        const float g2 = (d_x*d_x);
+        const float g3 = (d_y*d_y);
+        const float g4 = g2 + g3;
+        const float g5 = (ik*ik);
+        const float g6 = g0*k_w;
+        const float g7 = g5*g6;
+        const float g8 = 2.0f*g1;
+        const float g9 = 8.0f*g6*(ik*ik*ik);
+        const float g10 = 2.0f - 2.0f*g7;
+        const float g11 = 4.0f*d_t*g5*k_w;
+        const float C = g0*g1 + g4;
+        const float C_x = -2.0f*d_x*g7 + 2.0f*d_x;
+        const float C_y = -2.0f*d_y*g7 + 2.0f*d_y;
+        const float C_t = d_t*g8;
+        const float C_xx = g10 + g2*g9;
+        const float C_xy = d_x*d_y*g9;
+        const float C_xt = -d_x*g11;
+        const float C_yy = g10 + g3*g9;
+        const float C_yt = -d_y*g11;
+        const float C_tt = g8;
+        const float nq = sqrtf(g0 + g4);
         const float cth = cosf(theta);
         const float sth = sinf(theta);
-        const float cc = fmaxf(C, NF_TINY);
-        const float la = -E_real*NF_LN2 + kappa*logf(cc);
-        const float lp = logf(fmaxf(P, NF_TINY));
-        const int has_p = P > 0.0f;
+        const float rk = 1.0f/kappa;
+        const float lR = E_real*NF_LN2 + logf(PROD);
+        const float cc = ((C) > (NF_TINY) ? (C) : (NF_TINY));
+        const float la = kappa*logf(cc);
+        const float lp = LK + lR;
+        const int has_p = k_f > 0.0f;
         const int t_big = la >= lp || !has_p;
         const float e = ((has_p) ? (expf(-fabsf(la - lp))) : (0.0f));
-        const float m = ((has_p) ? (fmaxf(la, lp)) : (la));
+        const float m = ((has_p) ? (((la) > (lp) ? (la) : (lp))) : (la));
         const float inv = 1.0f/(e + 1.0f);
         const float s = inv*((t_big) ? (1.0f) : (e));
         const float q = inv*((t_big) ? (e) : (1.0f));
         const float ld = m + log1pf(e);
-        const float r = expf(-ld);
-        const float w = expf((-E_real*NF_LN2 - ld)/kappa);
-        const float gb_x = G_x*r;
-        const float gb_y = G_y*r;
-        const float hb_xx = H_xx*r;
-        const float hb_xy = H_xy*r;
-        const float hb_yy = H_yy*r;
+        const float qR = ((near != 0.0f) ? (expf(lR - ld)) : (q));
+        const float w = expf(-ld*rk);
+        const float gb_x = qR*(S_x*k_f + k_f_x);
+        const float gb_y = qR*(S_y*k_f + k_f_y);
+        const float hb_xx = qR*(2.0f*S_x*k_f_x + k_f*((S_x*S_x) + T_xx) + k_f_xx);
+        const float hb_xy = qR*(S_x*k_f_y + S_y*k_f_x + k_f*(S_x*S_y + T_xy));
+        const float hb_yy = qR*(2.0f*S_y*k_f_y + k_f*((S_y*S_y) + T_yy) + k_f_yy);
         const float s_c = s/cc;
-        const float dV_0 = w*(-C*gb_x/kappa + C_x*q);
-        const float dV_1 = w*(-C*gb_y/kappa + C_y*q);
+        const float dV_0 = w*(-C*gb_x*rk + C_x*q);
+        const float dV_1 = w*(-C*gb_y*rk + C_y*q);
         const float dV_2 = C_t*q*w;
         const float e_1 = cth*dV_0 + dV_1*sth;
         const float g_2 = (dV_2*dV_2) + (e_1*e_1);
         const float g = sqrtf(g_2);
-        const float sg = sqrtf(fmaxf(NF_TINY, g));
+        const float sg = sqrtf(((NF_TINY) > (g) ? (NF_TINY) : (g)));
         const float lv = -cth*dV_1 + dV_0*sth;
-        const float bsg = -b_bar*lv/(eps_g + g*sg);
+        const float bs = -b_bar*lv/(sg*(eps_g + g*sg));
         const float gam = (eps_e + nq)/(eps_f + g_2);
-        const float h0 = 1.0f/kappa;
-        const float h1 = C*h0;
-        const float h2 = -h0*q + s;
-        const float h3 = 2.0f*h2;
-        const float h4 = kappa + 1.0f;
-        const float h5 = C*h4/(kappa*kappa);
-        const float h6 = h4*q*s_c;
-        const float h7 = C_x*h6;
-        const float h8 = C_t*h2;
-        const float h9 = bsg/sg;
-        const float h10 = a*e_1 + dV_2*h9;
-        const float h11 = a*dV_2 - e_1*h9;
+        const float h0 = C*rk;
+        const float h1 = -q*rk + s;
+        const float h2 = 2.0f*h1;
+        const float h3 = kappa + 1.0f;
+        const float h4 = C*h3*(rk*rk);
+        const float h5 = h3*q*s_c;
+        const float h6 = C_x*h5;
+        const float h7 = C_t*h1;
+        const float h8 = a*e_1 + bs*dV_2;
+        const float h9 = a*dV_2 - bs*e_1;
         out->V = C*w;
         out->grad[0] = dV_0;
         out->grad[1] = dV_1;
         out->grad[2] = dV_2;
-        out->hess[0] = w*(-(C_x*C_x)*h6 + C_x*gb_x*h3 + C_xx*q + (gb_x*gb_x)*h5 - h1*hb_xx);
-        out->hess[1] = w*(C_xy*q - C_y*h7 + gb_x*gb_y*h5 - h1*hb_xy + h2*(C_x*gb_y + C_y*gb_x));
-        out->hess[2] = w*(-C_t*h7 + C_xt*q + gb_x*h8);
-        out->hess[4] = w*(-(C_y*C_y)*h6 + C_y*gb_y*h3 + C_yy*q + (gb_y*gb_y)*h5 - h1*hb_yy);
-        out->hess[5] = w*(-C_t*C_y*h6 + C_yt*q + gb_y*h8);
-        out->hess[8] = w*(-(C_t*C_t)*h6 + C_tt*q);
+        out->hess[0] = w*(-(C_x*C_x)*h5 + C_x*gb_x*h2 + C_xx*q + (gb_x*gb_x)*h4 - h0*hb_xx);
+        out->hess[1] = w*(C_xy*q - C_y*h6 + gb_x*gb_y*h4 - h0*hb_xy + h1*(C_x*gb_y + C_y*gb_x));
+        out->hess[2] = w*(-C_t*h6 + C_xt*q + gb_x*h7);
+        out->hess[4] = w*(-(C_y*C_y)*h5 + C_y*gb_y*h2 + C_yy*q + (gb_y*gb_y)*h4 - h0*hb_yy);
+        out->hess[5] = w*(-C_t*C_y*h5 + C_yt*q + gb_y*h7);
+        out->hess[8] = w*(-(C_t*C_t)*h5 + C_tt*q);
         out->grad_norm = sqrtf((dV_0*dV_0) + (dV_1*dV_1) + (dV_2*dV_2));
-        out->u_new[0] = -gam*h10;
-        out->u_new[1] = -gam*h11;
-        out->u_ref[0] = -h10;
-        out->u_ref[1] = -h11;
+        out->u_new[0] = -gam*h8;
+        out->u_new[1] = -gam*h9;
+        out->u_ref[0] = -h8;
+        out->u_ref[1] = -h9;
     }
     out->hess[3] = out->hess[1];
     out->hess[6] = out->hess[2];

@@ -29,9 +29,9 @@ from nfgen.derive.symbols import (
 )
 from nfgen.world import World
 
-#: Obstacles per renormalisation of the aggregate. Each factor grows it by at most
-#: ~2^29 (coordinates within 1e4 m), so 32 factors stay below 2^1023 in double and 4
-#: below 2^127 in float.
+#: Factors per renormalisation of their product. Each factor is at most ~2^29
+#: (coordinates within 1e4 m), so 32 factors stay below 2^1023 in double and 4 below
+#: 2^127 in float.
 RENORM_BLOCK = {"double": 32, "float": 4}
 
 #: nf_circle: Veltkamp splitter 2^ceil(p/2) + 1 for p mantissa bits, and the switch to
@@ -43,17 +43,63 @@ CIRCLE = {
     "float": {"splitter": 2.0**12 + 1, "shift": 4},
 }
 
+#: A factor counts as near its boundary below 2^-shift (|r - c|^2 + r^2): there its
+#: log-derivative terms (1/f^2) would lose ~shift bits to cancellation (~4 digits in
+#: double, ~2 in float), so it is handled exactly instead.
+NEAR_SHIFT = {"double": 13, "float": 6}
+
 _TEMPLATE_DIR = "templates"
 
 
 @lru_cache(maxsize=1)
 def derived_blocks() -> dict[str, stable.Block]:
-    """The four blocks; independent of the world, derived once per process."""
+    """The blocks; independent of the world, derived once per process.
+
+    Factor derivatives that are the same number for every kind of factor (here f_xy = 0)
+    are folded into the fold block; the others are selected at run time.
+    """
+    kinds = {k: stable.factor_block(k) for k in ("workspace", "obstacle")}
+    folded = {}
+    for sym, name in zip(stable.FACTOR, stable.FACTOR_NAMES, strict=True):
+        vals = {kinds[k].expr(name) for k in kinds}
+        if len(vals) == 1 and next(iter(vals)).is_number:
+            folded[sym] = next(iter(vals))
+    fold = stable.fold_block()
+    fold = stable.Block(
+        fold.name, fold.locals, tuple((n, e.xreplace(folded)) for n, e in fold.outputs)
+    )
+    head = stable.head_block()
+    near = {stable.NEAREST[stable.FACTOR.index(k)]: v for k, v in folded.items()}
+    head = stable.Block(
+        head.name,
+        tuple((n, e.xreplace(near)) for n, e in head.locals),
+        tuple((n, e.xreplace(near)) for n, e in head.outputs),
+    )
     return {
         "goal": stable.goal_block(),
-        "workspace": stable.workspace_block(),
-        "obstacle": stable.obstacle_block(),
-        "head": stable.head_block(),
+        "workspace": kinds["workspace"],
+        "obstacle": kinds["obstacle"],
+        "fold": fold,
+        "head": head,
+        "accurate_workspace": stable.Block(
+            "accurate_workspace", (), (("k_f", stable.accurate_factor("workspace")),)
+        ),
+        "accurate_obstacle": stable.Block(
+            "accurate_obstacle", (), (("k_f", stable.accurate_factor("obstacle")),)
+        ),
+    }
+
+
+def folded_factor_slots() -> dict[str, sp.Expr]:
+    """Factor slots with the same constant for every kind (not selected at run time)."""
+    blocks = derived_blocks()
+    fold = blocks["fold"]
+    used = set().union(*(e.free_symbols for _, e in (*fold.locals, *fold.outputs)))
+    used |= {stable.FACTOR[0]}
+    return {
+        n: blocks["obstacle"].expr(n)
+        for s_, n in zip(stable.FACTOR, stable.FACTOR_NAMES, strict=True)
+        if s_ not in used
     }
 
 
@@ -96,6 +142,8 @@ class CNames:
 def _symbol_names() -> dict[sp.Symbol, str]:
     names = {s: n for s, n in zip(GAINS, GAIN_NAMES, strict=True)}
     names |= {stable.TINY: "NF_TINY", stable.LN2: "NF_LN2", stable.E_SCALE: "E_real"}
+    names |= {s: s.name for s in stable.NEAREST}
+    names |= {stable.LOG_NEAREST: "LK", stable.NEAR_FLAG: "near"}
     return names
 
 
@@ -132,9 +180,24 @@ def print_block(
         target = targets.get(name)
         if target is None:
             lines.append(f"const {real} {name} = {printer.doprint(expr)};")
+        elif target.endswith("+="):
+            lines.append(f"{target} {printer.doprint(expr)};")
         else:
             lines.append(f"{target} = {printer.doprint(expr)};")
     return lines
+
+
+def _factor_targets(prefix: str, real: str | None) -> dict[str, str]:
+    """Targets of a factor block's outputs: new ``const real <prefix>f`` ... locals, or
+    (``real`` None) assignments to existing variables ``<prefix>f`` ..."""
+    names = (*stable.FACTOR_NAMES, "den")
+    return {n: prefix + n if real is None else f"const {real} {prefix}{n}" for n in names}
+
+
+def _only(block: stable.Block, names) -> stable.Block:
+    return stable.Block(
+        block.name, block.locals, tuple((n, e) for n, e in block.outputs if n in names)
+    )
 
 
 def _param_unpacking(blocks: dict[str, stable.Block], real: str) -> dict[str, list[str]]:
@@ -143,7 +206,7 @@ def _param_unpacking(blocks: dict[str, stable.Block], real: str) -> dict[str, li
     sources: dict[sp.Symbol, tuple[str, str]] = {}
     sources |= {s: (s.name, f"prm->goal[{i}]") for i, s in enumerate(GOAL)}
     sources |= {s: (s.name, f"prm->workspace[{i}]") for i, s in enumerate(WORKSPACE)}
-    sources |= {s: (s.name, f"prm->obstacle[i][{i}]") for i, s in enumerate(OBSTACLE)}
+    sources |= {s: (s.name, f"prm->obstacle[IDX][{i}]") for i, s in enumerate(OBSTACLE)}
     sources |= {s: (n, f"prm->{n}") for s, n in zip(GAINS, GAIN_NAMES, strict=True)}
     out = {}
     for key, block in blocks.items():
@@ -163,8 +226,6 @@ def emit_c(world: World, precision: Precision) -> dict[str, str]:
     printer = NfCPrinter(precision, _symbol_names())
     blocks = derived_blocks()
     real = names.real
-    state_targets = {n: n for n in stable.STATE_NAMES}
-    next_state = {n: f"const {real} n_{n}" for n in stable.STATE_NAMES}
     out_targets = {"V": "out->V", "grad_norm": "out->grad_norm"}
     out_targets |= {f"grad_{i}": f"out->grad[{i}]" for i in range(3)}
     out_targets |= {
@@ -176,14 +237,38 @@ def emit_c(world: World, precision: Precision) -> dict[str, str]:
         "u_ref_v": "out->u_ref[0]",
         "u_ref_w": "out->u_ref[1]",
     }
+    folded = folded_factor_slots()
+    selected = [n for n in stable.FACTOR_NAMES if n not in folded]
     code = {
         "goal": print_block(blocks["goal"], printer, "g", {}, real),
-        "workspace": print_block(blocks["workspace"], printer, "w", state_targets, real),
-        "obstacle": print_block(blocks["obstacle"], printer, "o", next_state, real),
+    }
+    for kind, pre in (("workspace", "w"), ("obstacle", "o")):
+        block = blocks[kind]
+        code[kind + "1"] = print_block(
+            _only(block, (*selected, "den")), printer, pre, _factor_targets(pre + "_", real), real
+        )
+        code[kind + "2"] = print_block(
+            _only(block, selected), printer, pre, _factor_targets(pre + "_", real), real
+        )
+        code[kind + "_nearest"] = print_block(
+            _only(block, [n for n in selected if n != "f"]),
+            printer,
+            pre,
+            _factor_targets("k_", None),
+            real,
+        )
+    code |= {
+        "fold": print_block(
+            blocks["fold"], printer, "c", {n: n + " +=" for n in stable.SUM_NAMES}, real
+        ),
+        "accurate_workspace": print_block(
+            blocks["accurate_workspace"], printer, "a", {"k_f": "k_f"}, real
+        ),
+        "accurate_obstacle": print_block(
+            blocks["accurate_obstacle"], printer, "a", {"k_f": "k_f"}, real
+        ),
         "head": print_block(blocks["head"], printer, "h", out_targets, real),
     }
-    # Declare the loop-carried state once; the workspace block then assigns it.
-    state_decl = f"{real} {', '.join(stable.STATE_NAMES)};"
     values = layout.param_values(world)
     context = {
         "names": names,
@@ -194,6 +279,8 @@ def emit_c(world: World, precision: Precision) -> dict[str, str]:
         "n_obstacles": world.n_obstacles,
         "capacity": layout.capacity(world.n_obstacles),
         "renorm_block": RENORM_BLOCK[precision],
+        "near_shift": NEAR_SHIFT[precision],
+        "near_threshold": 2.0 ** -NEAR_SHIFT[precision],
         "splitter": CIRCLE[precision]["splitter"],
         "circle_shift": CIRCLE[precision]["shift"],
         "circle_threshold": 2.0 ** -CIRCLE[precision]["shift"],
@@ -204,8 +291,8 @@ def emit_c(world: World, precision: Precision) -> dict[str, str]:
         "values": values,
         "unpack": _param_unpacking(blocks, real),
         "code": code,
-        "state_names": stable.STATE_NAMES,
-        "state_decl": state_decl,
+        "selected": selected,
+        "sum_names": stable.SUM_NAMES,
         "pose": (x.name, y.name, theta.name),
         "versions": provenance.versions(),
         "derivation_sha256": provenance.derivation_sha256(),

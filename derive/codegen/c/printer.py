@@ -90,17 +90,17 @@ class NfCPrinter(C99CodePrinter):
         return f"nf_circle({', '.join(self._print(a) for a in expr.args)})"
 
     def _print_Max(self, expr: sp.Max) -> str:
-        args = [self._print(a) for a in expr.args]
-        out = args[0]
-        for a in args[1:]:
-            out = f"{self._func('fmax')}({out}, {a})"
-        return out
+        # A ternary, not fmax(): inlined, and the arguments are finite (inputs are checked).
+        return self._extremum(expr, ">")
 
     def _print_Min(self, expr: sp.Min) -> str:
+        return self._extremum(expr, "<")
+
+    def _extremum(self, expr: sp.Expr, op: str) -> str:
         args = [self._print(a) for a in expr.args]
         out = args[0]
         for a in args[1:]:
-            out = f"{self._func('fmin')}({out}, {a})"
+            out = f"(({out}) {op} ({a}) ? ({out}) : ({a}))"
         return out
 
     def _print_Piecewise(self, expr: sp.Piecewise) -> str:

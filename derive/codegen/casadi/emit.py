@@ -35,20 +35,16 @@ def _run(block: stable.Block, env: dict[sp.Symbol, ca.SX]) -> dict[str, ca.SX]:
     return {name: tr(expr) for name, expr in block.outputs}
 
 
-def _renorm(state: list[ca.SX], e_total: ca.SX) -> tuple[list[ca.SX], ca.SX]:
-    m = state[0]
-    m = ca.fabs(m)
-    for s in state[1:]:
-        m = ca.fmax(m, ca.fabs(s))
-    ok = ca.logic_and(m > 0, m <= 1.7976931348623157e308)
-    e = ca.if_else(ok, ca.floor(ca.log(ca.if_else(ok, m, 1.0)) / math.log(2.0)), 0.0)
-    e = ca.fmin(ca.fmax(e, -1000.0), 1000.0)
-    sc = 2.0 ** (-e)
-    return [s * sc for s in state], e_total + e
-
-
 def build_eval(n: int) -> tuple[list[ca.SX], list[ca.SX]]:
-    """SX inputs (pose, goal, workspace, obstacle 3 x n, gains) and outputs of eval."""
+    """SX inputs (pose, goal, workspace, obstacle 3 x n, gains) and outputs of eval.
+
+    The blocks of the C loop, unrolled, with one difference of strategy: the nearest
+    factor is always kept apart (chosen with if_else as the pass goes) instead of only
+    when a boundary is near; the others are folded into the log-derivative sums and the
+    product (rescaled every RENORM_BLOCK factors by 2^-floor(log2)). CasADi has no error-free
+    transformations: the nearest factor is the plain polynomial, so accuracy within
+    ~1e-6 of a boundary is that of plain double arithmetic.
+    """
     pose, goal, ws = ca.SX.sym("pose", 3), ca.SX.sym("goal", 3), ca.SX.sym("workspace", 3)
     obstacle, gains = ca.SX.sym("obstacle", 3, n), ca.SX.sym("gains", len(GAINS))
     base: dict[sp.Symbol, ca.SX] = {x: pose[0], y: pose[1], theta: pose[2]}
@@ -56,23 +52,35 @@ def build_eval(n: int) -> tuple[list[ca.SX], list[ca.SX]]:
     base |= {s: ws[i] for i, s in enumerate(WORKSPACE)}
     base |= {s: gains[i] for i, s in enumerate(GAINS)}
     blocks = derived_blocks()
+    names = (*stable.FACTOR_NAMES, "den")
 
     out = _run(blocks["workspace"], base)
-    state = [out[k] for k in stable.STATE_NAMES]
-    state, e_total = _renorm(state, ca.SX(0))
+    near = [out[k] for k in names]
+    sums = [ca.SX(0)] * len(stable.SUM_NAMES)
+    prod, e_total = ca.SX(1), ca.SX(0)
     for i in range(n):
         env = base | {s: obstacle[k, i] for k, s in enumerate(OBSTACLE)}
-        env |= dict(zip(stable.STATE, state, strict=True))
         out = _run(blocks["obstacle"], env)
-        state = [out[k] for k in stable.STATE_NAMES]
+        cand = [out[k] for k in names]
+        nearer = cand[0] * near[-1] < near[0] * cand[-1]
+        fold = [ca.if_else(nearer, a, b) for a, b in zip(near, cand, strict=True)]
+        env = base | dict(zip(stable.FACTOR, fold[:6], strict=True))
+        contrib = _run(blocks["fold"], env)
+        sums = [s + contrib[k] for s, k in zip(sums, stable.SUM_NAMES, strict=True)]
+        prod = prod * fold[0]
+        near = [ca.if_else(nearer, b, a) for a, b in zip(near, cand, strict=True)]
         if (i + 1) % RENORM_BLOCK["double"] == 0 or i == n - 1:
-            state, e_total = _renorm(state, e_total)
+            ok = ca.logic_and(prod > 0, prod <= 1.7976931348623157e308)
+            e = ca.if_else(ok, ca.floor(ca.log(ca.if_else(ok, prod, 1.0)) / math.log(2.0)), 0.0)
+            prod, e_total = prod * 2.0 ** (-e), e_total + e
 
     goal_out = _run(blocks["goal"], base)
     env = base | {sp.Symbol(k, real=True): v for k, v in goal_out.items()}
-    env |= dict(zip(stable.STATE, state, strict=True))
-    env |= {stable.E_SCALE: e_total, stable.TINY: ca.SX(2.2250738585072014e-308)}
-    env |= {stable.LN2: ca.SX(math.log(2.0))}
+    env |= dict(zip(stable.SUMS, sums, strict=True))
+    env |= dict(zip(stable.NEAREST, near[:6], strict=True))
+    env |= {stable.PROD: prod, stable.E_SCALE: e_total, stable.NEAR_FLAG: ca.SX(1)}
+    env |= {stable.LOG_NEAREST: ca.log(ca.fmax(near[0], 2.2250738585072014e-308))}
+    env |= {stable.TINY: ca.SX(2.2250738585072014e-308), stable.LN2: ca.SX(math.log(2.0))}
     head = _run(blocks["head"], env)
     hess = ca.SX(3, 3)
     for i in range(3):

@@ -105,6 +105,8 @@ class SXTranslator:
             sp.GreaterThan: lambda a, b: a >= b,
             sp.StrictLessThan: lambda a, b: a < b,
             sp.LessThan: lambda a, b: a <= b,
+            sp.Ne: lambda a, b: a != b,
+            sp.Eq: lambda a, b: a == b,
         }
         if e.func in relational:
             return relational[e.func](*args)
