@@ -143,3 +143,101 @@ def hess_beta_eq26(betas: Sequence[sp.Expr]) -> sp.Matrix:
 def corrected_hess_beta_eq26(betas: Sequence[sp.Expr]) -> sp.Matrix:
     """(26) corrected: the inner sum must skip k = i."""
     return _hess_beta(betas, include_k_equal_i=False)
+
+
+# -- Sec. 4: the linearised closed loop ----------------------------------------------------
+#
+# Symbols for V's partial derivatives at q0, the smoothing epsilon of (15) and the b
+# that the printed formulas use (the paper writes b; the derivation needs b_bar).
+
+V_y, V_xx, V_xy, V_yy, V_tt = sp.symbols("V_y V_xx V_xy V_yy V_thetatheta", real=True)
+eps = sp.Symbol("epsilon", positive=True)
+b_printed = sp.Symbol("b", positive=True)
+
+
+def prefactor_eq22(eps_e: sp.Expr, eps_f: sp.Expr) -> sp.Expr:
+    """(22) the factor in front of A(q0): eps_e / eps_f^2."""
+    return eps_e / eps_f**2
+
+
+def bracket_eq22(a: sp.Expr, b_tilde: sp.Expr) -> sp.Matrix:
+    """(22) the bracket a [..] + b~ [..], as far as the typesetting can be read.
+
+    The a-matrix is legible: [[-V_xx, -V_xy, -V_y], [0, 0, 0], [0, 0, -V_thetatheta]]. The
+    b~-matrix is garbled; its legible entries are read as [[0, 0, -V_yy], [0, 0, 0],
+    [V_xx, V_xy, V_y]] (a second derivative in y where the top-right entry sits).
+    """
+    ma = sp.Matrix([[-V_xx, -V_xy, -V_y], [0, 0, 0], [0, 0, -V_tt]])
+    mb = sp.Matrix([[0, 0, -V_yy], [0, 0, 0], [V_xx, V_xy, V_y]])
+    return a * ma + b_tilde * mb
+
+
+def b_tilde_eq23() -> sp.Expr:
+    """(23) b~ = (b / eps) dV/dy."""
+    return b_printed / eps * V_y
+
+
+def eta_eq(a: sp.Expr, k0: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
+    """eta_a, eta_b of det(lambda I - A) = lambda (lambda^2 + lambda eta_a + eta_b), with the
+    printed prefactor k0 = eps_e/eps_f^2."""
+    eta_a = k0 * (a * (V_tt + V_xx) - b_printed / eps * V_y**2)
+    eta_b = k0**2 * (a**2 + (b_printed / eps * V_y) ** 2) * V_xx * V_tt
+    return eta_a, eta_b
+
+
+def discriminant_printed(a: sp.Expr) -> sp.Expr:
+    """The radicand of lambda_{2,3} as printed (with (d2V/dy2)^2 in its last term)."""
+    c = b_printed / eps
+    return (
+        c**2 * V_y**4
+        - 2 * a * (V_tt + V_xx) * c * V_y**2
+        + a**2 * (V_xx - V_tt) ** 2
+        - 4 * c**2 * V_yy**2 * V_xx * V_tt
+    )
+
+
+def corrected_discriminant(a: sp.Expr) -> sp.Expr:
+    """The radicand that holds: (dV/dy)^2 in the last term, not (d2V/dy2)^2."""
+    c = b_printed / eps
+    return (
+        c**2 * V_y**4
+        - 2 * a * (V_tt + V_xx) * c * V_y**2
+        + a**2 * (V_xx - V_tt) ** 2
+        - 4 * c**2 * V_y**2 * V_xx * V_tt
+    )
+
+
+def lambdas_eq(a: sp.Expr, k0: sp.Expr, disc: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
+    """lambda_1 = 0 and lambda_{2,3} = -(k0/2) {a (V_tt + V_xx) - (b/eps) V_y^2 -+ sqrt(disc)}."""
+    base = a * (V_tt + V_xx) - b_printed / eps * V_y**2
+    return (
+        sp.Integer(0),
+        -k0 / 2 * (base + sp.sqrt(disc)),
+        -k0 / 2 * (base - sp.sqrt(disc)),
+    )
+
+
+def stability_conditions_printed(a: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
+    """Necessary conditions for a stable equilibrium, as printed."""
+    return (
+        sp.LessThan(V_y**2, eps * a / b_printed * (V_xx + V_tt)),
+        sp.GreaterThan(V_xx, 0),
+    )
+
+
+def real_eigenvalue_condition_printed(a: sp.Expr) -> sp.Expr:
+    """Condition for real lambda_{2,3}, as printed (again with (d2V/dy2)^2)."""
+    c = b_printed / eps
+    lhs = 2 * a * (V_tt + V_xx) * c * V_y**2 + 4 * c**2 * V_yy**2 * V_xx * V_tt
+    rhs = c**2 * V_y**4 + a**2 * (V_xx - V_tt) ** 2
+    return sp.LessThan(lhs, rhs)
+
+
+def i_bar_eq19(th: sp.Expr, vx: sp.Expr, vy: sp.Expr, vt: sp.Expr) -> sp.Matrix:
+    """(19) I_bar = [cos th V_x + sin th V_y, V_theta]."""
+    return sp.Matrix([sp.cos(th) * vx + sp.sin(th) * vy, vt])
+
+
+def j_bar_eq20(th: sp.Expr, vx: sp.Expr, vy: sp.Expr) -> sp.Expr:
+    """(20) J_bar as printed: a single entry -cos th V_x + sin th V_y."""
+    return -sp.cos(th) * vx + sp.sin(th) * vy

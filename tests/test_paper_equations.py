@@ -63,6 +63,7 @@ def test_eq26_hessian_of_beta() -> None:
 
 def test_eq24_printed_differs_only_off_the_diagonal() -> None:
     import sympy as sp
+
     from nfgen.derive import paper
 
     ing = checks._ingredients()

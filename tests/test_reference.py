@@ -5,9 +5,9 @@ from __future__ import annotations
 import mpmath
 import pytest
 import sympy as sp
+
 from nfgen.derive import nf, reference
 from nfgen.derive.symbols import POSE, WORKSPACE, ParamLayout, obstacle_symbols
-
 from nfgen.synthetic import synthetic_world
 
 

@@ -1,0 +1,91 @@
+"""``nfgen linearize`` and ``nfgen verify``."""
+
+from __future__ import annotations
+
+import argparse
+
+from nfgen.cli import add_world_argument, command, emit, load_world
+from nfgen.errors import CheckFailed, UsageError
+
+
+@command("linearize", "A(q0) of the closed loop at an equilibrium, its eigenvalues and prefactor")
+def setup_linearize(p: argparse.ArgumentParser):
+    add_world_argument(p)
+    p.add_argument(
+        "--at",
+        default="goal",
+        metavar="goal|X,Y,TH",
+        help="the equilibrium q0 (in H = {B^T grad V = 0}); default: the goal",
+    )
+    p.add_argument("--algorithm", choices=("new", "reference"), default="new")
+    p.add_argument(
+        "--epsilon",
+        type=float,
+        default=1e-3,
+        help="smoothing of eq. (15); matters only where dV/dy != 0 (default 1e-3)",
+    )
+    p.add_argument("--name", help="world name (C prefix)")
+    return run_linearize
+
+
+def run_linearize(args: argparse.Namespace) -> int:
+    from nfgen.analysis.linear import linearize, parse_at
+
+    world = load_world(args.world, args.name)
+    if not (args.epsilon > 0):
+        raise UsageError(
+            "--epsilon", f"{args.epsilon} is not positive", "give a small positive number"
+        )
+    q0 = parse_at(world, args.at)
+    res = linearize(world, q0, args.algorithm, args.epsilon)
+    payload = {"world": world.name} | res.as_json()
+    lines = [
+        f"world {world.name}, algorithm {args.algorithm}, q0 = {list(q0)} "
+        f"(|B^T grad V| = {res.residual:.2g})",
+        f"prefactor (||q0|| + eps_e)/eps_f = {res.prefactor:.6g}"
+        if args.algorithm == "new"
+        else "prefactor 1 (gamma = B^T grad V, eq. 31)",
+        "A(q0) = " + "\n         ".join(" ".join(f"{v: .6e}" for v in row) for row in res.A),
+        "eigenvalues: " + ", ".join(f"{z.real:.6g}{z.imag:+.6g}j" for z in res.eigenvalues),
+        "time constants [s]: "
+        + ", ".join("-" if t is None else f"{t:.4g}" for t in res.time_constants),
+        f"finite-difference check of (15): max relative difference {res.fd_error:.2g}",
+    ]
+    emit(args, payload, "\n".join(lines))
+    return 0
+
+
+@command("verify", "check the paper's formulas and claims equation by equation")
+def setup_verify(p: argparse.ArgumentParser):
+    add_world_argument(p)
+    p.add_argument("--name", help="world name")
+    return run_verify
+
+
+def run_verify(args: argparse.Namespace) -> int:
+    from nfgen.analysis.verify import run_all
+
+    world = load_world(args.world, args.name)
+    verdicts = run_all(world)
+    failed = [v for v in verdicts if not v.derivation_ok]
+    payload = {
+        "world": world.name,
+        "checks": [v.as_json() for v in verdicts],
+        "derivation_ok": not failed,
+    }
+    width = max(len(v.equation) for v in verdicts)
+    lines = [f"{'eq.':<{width}}  {'claim':<60}  {'verdict':<40}  max error"]
+    for v in verdicts:
+        err = "" if v.max_error is None else f"{v.max_error:.2g}"
+        flag = "" if v.derivation_ok else "  <-- DERIVATION CHECK FAILED"
+        lines.append(
+            f"{v.equation:<{width}}  {v.claim[:60]:<60}  {v.verdict[:40]:<40}  {err}{flag}"
+        )
+    emit(args, payload, "\n".join(lines))
+    if failed:
+        raise CheckFailed(
+            "nfgen verify",
+            f"{len(failed)} derivation check(s) failed: " + ", ".join(v.key for v in failed),
+            "this is a bug in nfgen; report it",
+        )
+    return 0
