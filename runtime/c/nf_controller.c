@@ -1,0 +1,314 @@
+/* nf_controller.c - see nf_controller.h. Hand-written C99, both precisions from this source. */
+#include <math.h>
+
+#include "nf_controller.h"
+
+#if NF_IS_FLOAT
+#define NF_C(x) x##f
+#define NF_SIN sinf
+#define NF_COS cosf
+#define NF_SQRT sqrtf
+#define NF_FABS fabsf
+#define NF_CEIL ceilf
+#else
+#define NF_C(x) x
+#define NF_SIN sin
+#define NF_COS cos
+#define NF_SQRT sqrt
+#define NF_FABS fabs
+#define NF_CEIL ceil
+#endif
+
+int NF_API(controller_init)(nf_controller_state *state)
+{
+    state->escaping = 0;
+    state->t_start = NF_C(0.0);
+    state->t_end = NF_C(-1.0);
+    state->b1 = NF_C(0.0);
+    state->a1 = NF_C(0.0);
+    state->dir[0] = NF_C(0.0);
+    state->dir[1] = NF_C(0.0);
+    state->have_dir = 0;
+    state->steps = 0;
+    state->escape_steps = 0;
+    state->last_error = NF_OK;
+    return NF_OK;
+}
+
+nf_controller_config NF_API(controller_default_config)(void)
+{
+    nf_controller_config c;
+    c.algorithm = NF_ALG_NEW;
+    c.saddle_detection = 1;
+    c.wheel_scaling = 1;
+    c.eps_s = NF_C(0.0);
+    return c;
+}
+
+void NF_API(sym3_eig)(const nf_real a[9], nf_real w[3], nf_real v[9])
+{
+    nf_real m[9];
+    int i, j, k, p, q, sweep;
+    for (i = 0; i < 9; ++i) {
+        m[i] = a[i];
+        v[i] = (i % 4 == 0) ? NF_C(1.0) : NF_C(0.0);
+    }
+    /* Cyclic Jacobi: each rotation zeroes one off-diagonal pair; a 3x3 matrix converges
+     * quadratically, so a fixed bound of sweeps keeps the run time fixed. */
+    for (sweep = 0; sweep < 12; ++sweep) {
+        nf_real off = NF_FABS(m[1]) + NF_FABS(m[2]) + NF_FABS(m[5]);
+        nf_real diag = NF_FABS(m[0]) + NF_FABS(m[4]) + NF_FABS(m[8]);
+        if (!(off > NF_C(0.0)) || off <= NF_C(1e-30) * diag) {
+            break;
+        }
+        for (p = 0; p < 2; ++p) {
+            for (q = p + 1; q < 3; ++q) {
+                const nf_real apq = m[3 * p + q];
+                nf_real theta, t, c, s;
+                if (apq == NF_C(0.0)) {
+                    continue;
+                }
+                theta = (m[3 * q + q] - m[3 * p + p]) / (NF_C(2.0) * apq);
+                t = (theta >= NF_C(0.0) ? NF_C(1.0) : NF_C(-1.0))
+                    / (NF_FABS(theta) + NF_SQRT(theta * theta + NF_C(1.0)));
+                c = NF_C(1.0) / NF_SQRT(t * t + NF_C(1.0));
+                s = t * c;
+                for (k = 0; k < 3; ++k) { /* columns p, q of m */
+                    const nf_real mkp = m[3 * k + p], mkq = m[3 * k + q];
+                    m[3 * k + p] = c * mkp - s * mkq;
+                    m[3 * k + q] = s * mkp + c * mkq;
+                }
+                for (k = 0; k < 3; ++k) { /* rows p, q of m */
+                    const nf_real mpk = m[3 * p + k], mqk = m[3 * q + k];
+                    m[3 * p + k] = c * mpk - s * mqk;
+                    m[3 * q + k] = s * mpk + c * mqk;
+                }
+                for (k = 0; k < 3; ++k) {
+                    const nf_real vkp = v[3 * k + p], vkq = v[3 * k + q];
+                    v[3 * k + p] = c * vkp - s * vkq;
+                    v[3 * k + q] = s * vkp + c * vkq;
+                }
+            }
+        }
+    }
+    for (i = 0; i < 3; ++i) {
+        w[i] = m[4 * i];
+    }
+    /* Sort ascending, moving eigenvector columns along. */
+    for (i = 0; i < 2; ++i) {
+        for (j = 0; j < 2 - i; ++j) {
+            if (w[j] > w[j + 1]) {
+                const nf_real tw = w[j];
+                w[j] = w[j + 1];
+                w[j + 1] = tw;
+                for (k = 0; k < 3; ++k) {
+                    const nf_real tv = v[3 * k + j];
+                    v[3 * k + j] = v[3 * k + j + 1];
+                    v[3 * k + j + 1] = tv;
+                }
+            }
+        }
+    }
+}
+
+void NF_API(wheel_speeds)(nf_real v, nf_real omega, nf_real r, nf_real d, nf_real limit,
+    int scale, nf_controller_out *out)
+{
+    /* omega_r,l = (v +- omega d/2) / r; eqs. (28)-(30): scale (v, omega) together so that
+     * the faster wheel runs at the limit, which keeps the direction of motion. */
+    const nf_real wr = (v + omega * d * NF_C(0.5)) / r;
+    const nf_real wl = (v - omega * d * NF_C(0.5)) / r;
+    const nf_real wo = NF_FABS(wr) > NF_FABS(wl) ? NF_FABS(wr) : NF_FABS(wl);
+    nf_real s = NF_C(1.0);
+    if (scale && wo > limit) {
+        s = limit / wo;
+    }
+    out->v_raw = v;
+    out->omega_raw = omega;
+    out->omega_r_raw = wr;
+    out->omega_l_raw = wl;
+    out->scale = s;
+    out->saturated = s < NF_C(1.0);
+    out->v = s * v;
+    out->omega = s * omega;
+    out->omega_r = s * wr;
+    out->omega_l = s * wl;
+    /* The faster wheel lands exactly on the limit, not a rounding error above it. */
+    if (scale && s < NF_C(1.0)) {
+        if (NF_FABS(out->omega_r) > limit) {
+            out->omega_r = out->omega_r > NF_C(0.0) ? limit : -limit;
+        }
+        if (NF_FABS(out->omega_l) > limit) {
+            out->omega_l = out->omega_l > NF_C(0.0) ? limit : -limit;
+        }
+    }
+}
+
+static void nf_fail(nf_controller_state *state, nf_controller_out *out, int code)
+{
+    out->v = out->omega = NF_C(0.0);
+    out->omega_r = out->omega_l = NF_C(0.0);
+    out->v_raw = out->omega_raw = NF_C(0.0);
+    out->omega_r_raw = out->omega_l_raw = NF_C(0.0);
+    out->scale = NF_C(1.0);
+    out->saturated = 0;
+    out->saddle_active = 0;
+    out->V = out->grad_norm = out->min_eig = NF_C(0.0);
+    out->error = code;
+    state->last_error = code;
+    state->escaping = 0;
+}
+
+static int nf_finite(nf_real x)
+{
+    return isfinite(x) != 0;
+}
+
+/* Escape amplitudes so that the mean drift [b1, a1 a2/(2w)] (body frame) is as long as
+ * the limits b1 <= params->b1, a1 <= params->a1 allow, along the body-frame direction d. */
+static void nf_escape_amplitudes(const nf_params *p, nf_real dx, nf_real dy, nf_real *b1,
+    nf_real *a1)
+{
+    const nf_real lateral_max = p->a1 * p->a2 / (NF_C(2.0) * p->w);
+    nf_real lam = NF_C(0.0);
+    int first = 1;
+    if (NF_FABS(dx) > NF_C(0.0)) {
+        lam = p->b1 / NF_FABS(dx);
+        first = 0;
+    }
+    if (NF_FABS(dy) > NF_C(0.0)) {
+        const nf_real l2 = lateral_max / NF_FABS(dy);
+        lam = (first || l2 < lam) ? l2 : lam;
+    }
+    *b1 = lam * dx;
+    *a1 = NF_C(2.0) * p->w * lam * dy / p->a2;
+}
+
+int NF_API(controller_step)(nf_controller_state *state, const nf_params *params,
+    const nf_controller_config *config, const nf_real pose[3], nf_real t, nf_controller_out *out)
+{
+    nf_eval_out ev;
+    nf_real v, omega;
+    int code, in_region = 0;
+    const nf_real eps_s = config->eps_s > NF_C(0.0) ? config->eps_s : params->eps_s;
+    if (config->algorithm != NF_ALG_NEW && config->algorithm != NF_ALG_REFERENCE) {
+        nf_fail(state, out, NF_ERR_CONFIG);
+        return NF_ERR_CONFIG;
+    }
+    if (!(eps_s > NF_C(0.0)) || !nf_finite(eps_s)) {
+        nf_fail(state, out, NF_ERR_CONFIG);
+        return NF_ERR_CONFIG;
+    }
+    if (!nf_finite(t)) {
+        nf_fail(state, out, NF_ERR_TIME);
+        return NF_ERR_TIME;
+    }
+    code = nf_eval(params, pose, &ev);
+    if (code != NF_OK) {
+        nf_fail(state, out, code);
+        return code;
+    }
+    if (!(params->wheel_radius > NF_C(0.0)) || !(params->track > NF_C(0.0))
+        || !(params->wheel_speed_max > NF_C(0.0)) || !(params->w > NF_C(0.0))
+        || !(params->a2 > NF_C(0.0))) {
+        nf_fail(state, out, NF_ERR_PARAMS);
+        return NF_ERR_PARAMS;
+    }
+    out->min_eig = NF_C(0.0);
+    if (config->saddle_detection && ev.grad_norm < eps_s) {
+        /* Sec. 5.1: ||grad V|| < eps_s and exactly one negative eigenvalue of H(V). */
+        nf_real w[3], vec[9];
+        NF_API(sym3_eig)(ev.hess, w, vec);
+        out->min_eig = w[0];
+        in_region = w[0] < NF_C(0.0) && w[1] > NF_C(0.0);
+        if (in_region && !state->escaping) {
+            /* Negative-curvature direction in the plane, pointing downhill; at the saddle
+             * itself (grad V = 0) keep the previous direction, else head towards the goal. */
+            nf_real nx = vec[0], ny = vec[3];
+            const nf_real nn = NF_SQRT(nx * nx + ny * ny);
+            const nf_real slope = nx * ev.grad[0] + ny * ev.grad[1];
+            const nf_real tol = NF_C(1e-9) * ev.grad_norm;
+            nf_real sgn = NF_C(1.0);
+            if (!(nn > NF_C(0.0))) {
+                nx = NF_C(1.0);
+                ny = NF_C(0.0);
+            } else {
+                nx /= nn;
+                ny /= nn;
+            }
+            if (slope > tol) {
+                sgn = NF_C(-1.0);
+            } else if (!(slope < -tol)) {
+                /* Tie (at the saddle itself): keep the previous escape's side, or else go
+                 * the way that faces the goal; a fixed rule breaks an exact tie. */
+                if (state->have_dir) {
+                    sgn = nx * state->dir[0] + ny * state->dir[1] < NF_C(0.0) ? NF_C(-1.0) : NF_C(1.0);
+                } else {
+                    const nf_real towards = nx * (params->goal[0] - pose[0])
+                        + ny * (params->goal[1] - pose[1]);
+                    const int flip = towards < NF_C(0.0)
+                        || (towards == NF_C(0.0) && (ny < NF_C(0.0) || (ny == NF_C(0.0) && nx < NF_C(0.0))));
+                    sgn = flip ? NF_C(-1.0) : NF_C(1.0);
+                }
+            }
+            nx *= sgn;
+            ny *= sgn;
+            {
+                /* Body frame: the mean drift of eq. (27) is [b1, a1 a2/(2w)] at heading theta. */
+                const nf_real c = NF_COS(pose[2]), s = NF_SIN(pose[2]);
+                nf_escape_amplitudes(params, c * nx + s * ny, -s * nx + c * ny, &state->b1,
+                    &state->a1);
+            }
+            state->dir[0] = nx;
+            state->dir[1] = ny;
+            state->have_dir = 1;
+            state->escaping = 1;
+            state->t_start = t;
+            state->t_end = NF_C(-1.0);
+        }
+    }
+    if (state->escaping) {
+        if (in_region) {
+            state->t_end = NF_C(-1.0);
+        } else {
+            /* Out of the region: finish the current period of eq. (27) first. Its mean
+             * drift needs whole periods; stopping at the edge lets the robot fall back. */
+            const nf_real period = NF_C(6.283185307179586) / params->w;
+            if (state->t_end < NF_C(0.0)) {
+                state->t_end = state->t_start + period * NF_CEIL((t - state->t_start) / period);
+            }
+            if (t >= state->t_end) {
+                state->escaping = 0;
+            }
+        }
+    }
+    if (state->escaping) {
+        /* Eq. (27): u_a = [a1 sin(w tau) + b1, a2 cos(w tau)], tau from the escape's start. */
+        const nf_real tau = t - state->t_start;
+        v = state->a1 * NF_SIN(params->w * tau) + state->b1;
+        omega = params->a2 * NF_COS(params->w * tau);
+        state->escape_steps++;
+    } else if (config->algorithm == NF_ALG_NEW) {
+        v = ev.u_new[0];
+        omega = ev.u_new[1];
+    } else {
+        v = ev.u_ref[0];
+        omega = ev.u_ref[1];
+    }
+    NF_API(wheel_speeds)(v, omega, params->wheel_radius, params->track, params->wheel_speed_max,
+        config->wheel_scaling, out);
+    out->saddle_active = state->escaping;
+    out->V = ev.V;
+    out->grad_norm = ev.grad_norm;
+    out->error = NF_OK;
+    if (!(nf_finite(out->v) && nf_finite(out->omega) && nf_finite(out->omega_r)
+            && nf_finite(out->omega_l) && nf_finite(out->omega_r_raw)
+            && nf_finite(out->omega_l_raw))) {
+        state->escaping = 0;
+        nf_fail(state, out, NF_ERR_NONFINITE);
+        return NF_ERR_NONFINITE;
+    }
+    state->steps++;
+    state->last_error = NF_OK;
+    return NF_OK;
+}
