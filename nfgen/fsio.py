@@ -192,9 +192,12 @@ def replace_directory(target: Path, files: Mapping[str, bytes | str]) -> None:
             os.rename(tmp, target)
         _fsync_dir(target.parent)
     except BaseException:
-        if tmp is not None:
-            shutil.rmtree(tmp, ignore_errors=True)
-        if old is not None and target.exists():  # the swap is done; drop the old tree
-            shutil.rmtree(old, ignore_errors=True)
+        # Every temporary sibling of this process goes, also one whose creation an
+        # interrupt raced with (seen once under load: the name was never bound to tmp).
+        with _signals_deferred():
+            for leftover in target.parent.glob(f".{target.name}.nfgen-tmp-{os.getpid()}-*"):
+                shutil.rmtree(leftover, ignore_errors=True)
+            if old is not None and target.exists():  # the swap is done; drop the old tree
+                shutil.rmtree(old, ignore_errors=True)
         raise
     remove_stale_siblings(target, before=started)

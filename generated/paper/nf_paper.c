@@ -5,7 +5,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.c.jinja sha256:67da958f66ce454341a25b4e8066ccf9300e728ee78d24f4d7a237e5e8a17b91
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:d2a6562be9fde31a39834e5078b6fe3bdbea2fb12dc8728112519271fdf5ab32
+ *   derivation sha256:70246fa256beadac7f25151cc3cb27e830f7c40d15b342799f0a164f01aadc78
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power

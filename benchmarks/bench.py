@@ -1,0 +1,393 @@
+"""``nfgen bench``: nfgen's generated C beside CasADi's C and a hand-written loop.
+
+For each N: one world (the given world if it has N obstacles, else a synthetic lattice
+world of N obstacles in a 1.5 m workspace - small enough that CasADi's plain product of
+obstacle functions stays finite), 1000 random free-space poses, and one shared library
+holding every backend's evaluation (control u, grad V and H(V) per pose). All backends
+are checked against each other (and nfgen against the 50-digit reference) before
+anything is timed; then passes over the poses are timed in C, interleaved across
+backends, and the median, min and max ns per step reported. Regeneration (derive +
+generate + gcc -O2) is timed as a fresh process for nfgen and for CasADi.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import replace
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from nfgen.analysis.checks import free_space_points
+from nfgen.derive.codegen.c.emit import CNames, emit_c
+from nfgen.derive.reference import evaluate
+from nfgen.runtime.build import build_shared, load
+from nfgen.synthetic import lattice_obstacles, world_toml
+from nfgen.world import World, parse_world
+
+BENCH_FLAGS = ("-O2", "-D_POSIX_C_SOURCE=199309L")
+BACKENDS = ("nfgen_c", "nfgen_c_float", "casadi_c", "hand_c")
+WORKSPACE_RADIUS = 1.5
+
+
+def bench_world(base: World, n: int) -> World:
+    """The world timed for N obstacles (see the module docstring)."""
+    if n == base.n_obstacles:
+        return replace(base, name="bench")
+    text = world_toml(
+        lattice_obstacles(n, seed=n, workspace_radius=WORKSPACE_RADIUS),
+        workspace=(0.0, 0.0, WORKSPACE_RADIUS),
+        gains=base.gains.__dict__,
+    )
+    return parse_world(text.encode(), source=f"bench-{n}.toml", name="bench")
+
+
+def _src(name: str) -> str:
+    return resources.files("nfgen.benchmarks").joinpath(name).read_text()
+
+
+def _wrappers(world: World, casadi_sizes: tuple[int, int, int, int]) -> dict[str, str]:
+    """C wrappers: a timing loop and a uniform ``bench_eval_<backend>(q, out[15])`` each."""
+    loop = _src("bench_loop.c")
+    d, f = CNames(world.name, "double"), CNames(world.name, "float")
+    obs = ", ".join("{%r, %r, %r}" % (o.center[0], o.center[1], o.rho) for o in world.obstacles)
+    g = world.gains
+    gains = ", ".join(
+        repr(getattr(g, k)) for k in ("kappa", "k_w", "a", "b_bar", "eps_g", "eps_e", "eps_f")
+    )
+    ws = world.workspace
+    from nfgen.benchmarks.casadi_baseline import param_vector
+
+    pvec = ", ".join(repr(v) for v in param_vector(world))
+    n_arg, n_res, n_iw, n_w = casadi_sizes
+
+    def copy_out(prefix: str, obj: str) -> str:
+        return (
+            f"    out[0] = {obj}.V;\n    for (k = 0; k < 3; ++k) out[1 + k] = {obj}.grad[k];\n"
+            f"    for (k = 0; k < 9; ++k) out[4 + k] = {obj}.hess[k];\n"
+            f"    out[13] = {obj}.u_new[0];\n    out[14] = {obj}.u_new[1];\n"
+        )
+
+    nfgen_d = f'''#include "{d.stem}.h"
+static {d.prefix}eval_out nd_o;
+#define BENCH_REAL double
+#define BENCH_NAME bench_nfgen_c
+#define BENCH_CALL(q, i) ({d.prefix}eval(&{d.prefix}params_default, q, &nd_o) != 0)
+#define BENCH_SINK nd_o.u_new[0]
+{loop}
+int bench_eval_nfgen_c(const double q[3], double out[15])
+{{
+    int k, code = {d.prefix}eval(&{d.prefix}params_default, q, &nd_o);
+{copy_out(d.prefix, "nd_o")}    return code;
+}}
+'''
+    nfgen_f = f'''#include "{f.stem}.h"
+static {f.prefix}eval_out nf_o;
+extern double bench_sink;
+#define BENCH_REAL float
+#define BENCH_NAME bench_nfgen_c_float
+#define BENCH_CALL(q, i) ({f.prefix}eval(&{f.prefix}params_default, q, &nf_o) != 0)
+#define BENCH_SINK (double)nf_o.u_new[0]
+{loop.replace("double bench_sink;", "")}
+int bench_eval_nfgen_c_float(const double q[3], double out[15])
+{{
+    float qf[3];
+    int k, code;
+    qf[0] = (float)q[0];
+    qf[1] = (float)q[1];
+    qf[2] = (float)q[2];
+    code = {f.prefix}eval(&{f.prefix}params_default, qf, &nf_o);
+{copy_out(f.prefix, "nf_o")}    return code;
+}}
+'''
+    hand = f"""#include "hand_nf.h"
+static const hand_nf_params HP = {{ {world.n_obstacles}, {{ {", ".join(repr(v) for v in world.goal)} }},
+    {{ {ws.center[0]!r}, {ws.center[1]!r}, {ws.radius!r} }}, {{ {obs or "{0, 0, 0}"} }}, {gains} }};
+static double ho[HAND_NF_OUT];
+extern double bench_sink;
+#define BENCH_REAL double
+#define BENCH_NAME bench_hand_c
+#define BENCH_CALL(q, i) (hand_nf_eval(&HP, q, ho) != 0)
+#define BENCH_SINK ho[13]
+{loop.replace("double bench_sink;", "")}
+int bench_eval_hand_c(const double q[3], double out[15])
+{{
+    int k, code = hand_nf_eval(&HP, q, ho);
+    for (k = 0; k < 15; ++k) out[k] = ho[k];
+    return code;
+}}
+"""
+    casadi = f"""#define casadi_real double
+#define casadi_int long long int
+int casadi_nf(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+static const double CP[] = {{ {pvec} }};
+static const double* c_arg[{max(n_arg, 2)}];
+static double* c_res[{max(n_res, 6)}];
+static casadi_int c_iw[{max(n_iw, 1)}];
+static double c_w[{max(n_w, 1)}];
+static double c_o[3 + 3 + 9 + 1 + 2 + 2];
+extern double bench_sink;
+static int casadi_eval(const double q[3])
+{{
+    c_arg[0] = q;
+    c_arg[1] = CP;
+    c_res[0] = c_o;
+    c_res[1] = c_o + 1;
+    c_res[2] = c_o + 4;
+    c_res[3] = c_o + 13;
+    c_res[4] = c_o + 14;
+    c_res[5] = c_o + 16;
+    return casadi_nf(c_arg, c_res, c_iw, c_w, 0);
+}}
+#define BENCH_REAL double
+#define BENCH_NAME bench_casadi_c
+#define BENCH_CALL(q, i) (casadi_eval(q) != 0)
+#define BENCH_SINK c_o[14]
+{loop.replace("double bench_sink;", "")}
+int bench_eval_casadi_c(const double q[3], double out[15])
+{{
+    int k, code = casadi_eval(q);
+    for (k = 0; k < 13; ++k) out[k] = c_o[k];
+    out[13] = c_o[14];
+    out[14] = c_o[15];
+    return code;
+}}
+"""
+    return {
+        "w_nfgen.c": nfgen_d,
+        "w_nfgen_float.c": nfgen_f,
+        "w_hand.c": hand,
+        "w_casadi.c": casadi,
+    }
+
+
+def build(world: World) -> ctypes.CDLL:
+    from nfgen.benchmarks.casadi_baseline import baseline_function, generate_c
+
+    fn = baseline_function(world)
+    sizes = (fn.sz_arg(), fn.sz_res(), fn.sz_iw(), fn.sz_w())
+    sources = emit_c(world, "double") | emit_c(world, "float") | _wrappers(world, sizes)
+    sources |= {"hand_nf.c": _src("hand_nf.c"), "hand_nf.h": _src("hand_nf.h")}
+    sources["casadi_nf.c"] = generate_c(fn)
+    # CasADi's generated C is not written for -pedantic -Werror; compile it leniently.
+    return load(build_shared(sources, flags=(*BENCH_FLAGS, "-Wno-error", "-w"), tag="bench"))
+
+
+def _ptr(a: np.ndarray):
+    return a.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+
+
+def check_agreement(lib: ctypes.CDLL, world: World, poses: np.ndarray) -> dict[str, float]:
+    """Largest relative difference of each backend from nfgen's double (and that from
+    the reference); a backend that returns an error or a non-finite value scores inf."""
+    out = {b: np.zeros((len(poses), 15)) for b in BACKENDS}
+    worst = dict.fromkeys(BACKENDS, 0.0)
+    for b in BACKENDS:
+        fn = getattr(lib, "bench_eval_" + b)
+        fn.restype = ctypes.c_int
+        buf = np.zeros(15)
+        for k, q in enumerate(poses):
+            qq = np.ascontiguousarray(q, dtype=float)
+            code = fn(_ptr(qq), _ptr(buf))
+            out[b][k] = buf if code == 0 and np.all(np.isfinite(buf)) else np.nan
+    ref = out["nfgen_c"]
+    for b in BACKENDS:
+        for k in range(len(poses)):
+            a, r = out[b][k], ref[k]
+            # grad V and H(V) (the controls are too sensitive near H to compare in float)
+            parts = [(a[1:4], r[1:4]), (a[4:13], r[4:13])]
+            if b != "nfgen_c_float":
+                parts.append((a[13:15], r[13:15]))
+            err = max(
+                float(np.linalg.norm(x - y) / max(np.linalg.norm(y), 1e-300)) for x, y in parts
+            )
+            worst[b] = max(worst[b], err if np.isfinite(err) else float("inf"))
+    ref_err = 0.0
+    for q in poses[:20]:
+        rv = evaluate(world, tuple(q))
+        g = np.array([float(v) for v in rv.grad])
+        k = int(np.nonzero((poses == q).all(axis=1))[0][0])
+        ref_err = max(ref_err, float(np.linalg.norm(ref[k, 1:4] - g) / np.linalg.norm(g)))
+    worst["nfgen_c_vs_reference"] = ref_err
+    return worst
+
+
+def time_backends(lib: ctypes.CDLL, poses: np.ndarray, passes: int = 31) -> dict[str, dict]:
+    flat = np.ascontiguousarray(poses, dtype=float).ravel()
+    times = {b: np.zeros(passes) for b in BACKENDS}
+    one = np.zeros(1)
+    fns = {}
+    for b in BACKENDS:
+        fns[b] = getattr(lib, "bench_" + b)
+        fns[b].restype = ctypes.c_int
+        fns[b](_ptr(flat), len(poses), 1, _ptr(one))  # warm up
+    for p in range(passes):
+        for b in BACKENDS:
+            fns[b](_ptr(flat), len(poses), 1, _ptr(one))
+            times[b][p] = one[0]
+    return {
+        b: {"median": float(np.median(t)), "min": float(t.min()), "max": float(t.max())}
+        for b, t in times.items()
+    }
+
+
+def regeneration(world: World, workdir: Path) -> dict[str, float]:
+    """Wall time of derive + generate + compile in a fresh process, both toolchains."""
+    workdir.mkdir(parents=True, exist_ok=True)
+    path = workdir / "world.toml"
+    from nfgen.synthetic import world_toml as _toml
+
+    obs = [(o.center[0], o.center[1], o.radius, o.margin) for o in world.obstacles]
+    path.write_text(
+        _toml(
+            obs,
+            workspace=(*world.workspace.center, world.workspace.radius),
+            gains=world.gains.__dict__,
+        )
+    )
+    out = {}
+    for backend in ("nfgen", "casadi"):
+        t0 = time.perf_counter()
+        proc = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "nfgen.benchmarks.regen",
+                backend,
+                str(path),
+                str(workdir / backend),
+            ],
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        out[backend] = {"wall_s": time.perf_counter() - t0} | json.loads(proc.stdout)
+    return out
+
+
+def lambdify_ns(world: World, poses: np.ndarray) -> float | None:
+    """SymPy's lambdify (NumPy, one pose at a time) of the reference form, for context."""
+    if world.n_obstacles > 64:
+        return None
+    import sympy as sp
+
+    from nfgen.derive.reference import OUTPUT_NAMES, reference_expressions
+    from nfgen.derive.symbols import POSE, ParamLayout
+
+    layout = ParamLayout(world.n_obstacles)
+    exprs = reference_expressions(world.n_obstacles)
+    fn = sp.lambdify(
+        [*POSE, *layout.symbols], [exprs[k] for k in OUTPUT_NAMES], modules="math", cse=True
+    )
+    params = layout.values(world)
+    t0 = time.perf_counter()
+    for q in poses[:200]:
+        fn(*q, *params)
+    return (time.perf_counter() - t0) / min(200, len(poses)) * 1e9
+
+
+def simulation(world: World) -> dict[str, float]:
+    """30 s of closed loop at 1 kHz (RK4, one step per control period) in C, through
+    nfgen's controller and through the same loop calling CasADi's C."""
+    from nfgen.benchmarks.sim_compare import time_simulations
+
+    return time_simulations(world)
+
+
+def peak_rss_generate(n: int, workdir: Path) -> float:
+    """Peak resident memory [MiB] of ``nfgen generate`` on a synthetic N-obstacle world."""
+    path = workdir / f"rss{n}.toml"
+    path.write_text(world_toml(lattice_obstacles(n, seed=n)))
+    script = (
+        "import resource, subprocess, sys; subprocess.run(sys.argv[1:], check=True, "
+        "capture_output=True); print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)"
+    )
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            script,
+            sys.executable,
+            "-m",
+            "nfgen",
+            "generate",
+            str(path),
+            "--out",
+            str(workdir / f"rss{n}"),
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return int(proc.stdout.strip()) / 1024.0
+
+
+def run(
+    base: World,
+    ns: list[int],
+    passes: int = 31,
+    poses: int = 1000,
+    with_sim: bool = True,
+    progress=None,
+) -> dict:
+    results: dict = {}
+    with tempfile.TemporaryDirectory(prefix="nfgen-bench-") as tmp:
+        for n in ns:
+            world = bench_world(base, n)
+            pts = np.array(free_space_points(world, poses, seed=n), dtype=float)
+            lib = build(world)
+            agree = check_agreement(lib, world, pts[:100])
+            timing = time_backends(lib, pts, passes)
+            regen = regeneration(world, Path(tmp) / f"n{n}")
+            row = {
+                "n": n,
+                "nfgen_c_ns": timing["nfgen_c"]["median"],
+                "nfgen_c_float_ns": timing["nfgen_c_float"]["median"],
+                "casadi_c_ns": timing["casadi_c"]["median"],
+                "hand_c_ns": timing["hand_c"]["median"],
+                "timing": timing,
+                "ratio_to_casadi": timing["nfgen_c"]["median"] / timing["casadi_c"]["median"],
+                "ratio_to_hand": timing["nfgen_c"]["median"] / timing["hand_c"]["median"],
+                "derive_s": regen["nfgen"]["wall_s"],
+                "casadi_derive_s": regen["casadi"]["wall_s"],
+                "compile_s": regen["nfgen"]["compile_s"],
+                "casadi_compile_s": regen["casadi"]["compile_s"],
+                "c_bytes": regen["nfgen"]["c_bytes"],
+                "text_bytes": regen["nfgen"]["text_bytes"],
+                "casadi_c_bytes": regen["casadi"]["c_bytes"],
+                "casadi_text_bytes": regen["casadi"]["text_bytes"],
+                "lambdify_ns": lambdify_ns(world, pts),
+                "agreement": agree,
+            }
+            if with_sim:
+                row["simulation"] = simulation(world)
+            results[str(n)] = row
+            if progress:
+                progress(row)
+    return results
+
+
+def machine() -> dict:
+    info = {"cpus": os.cpu_count()}
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                info["cpu"] = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    cc = subprocess.run(["gcc", "--version"], capture_output=True, text=True, check=False)
+    info["gcc"] = cc.stdout.splitlines()[0] if cc.stdout else "unknown"
+    info["load_average"] = os.getloadavg()
+    return info
+
+
+__all__ = ["bench_world", "machine", "peak_rss_generate", "resource", "run"]
