@@ -58,7 +58,8 @@ def _wrappers(world: World, casadi_sizes: tuple[int, int, int, int]) -> dict[str
     """C wrappers: a timing loop and a uniform ``bench_eval_<backend>(q, out[15])`` each."""
     loop = _src("bench_loop.c")
     d, f = CNames(world.name, "double"), CNames(world.name, "float")
-    obs = ", ".join("{%r, %r, %r}" % (o.center[0], o.center[1], o.rho) for o in world.obstacles)
+    obs = ", ".join(f"{{{o.center[0]!r}, {o.center[1]!r}, {o.rho!r}}}" for o in world.obstacles)
+    goal = ", ".join(repr(v) for v in world.goal)
     g = world.gains
     gains = ", ".join(
         repr(getattr(g, k)) for k in ("kappa", "k_w", "a", "b_bar", "eps_g", "eps_e", "eps_f")
@@ -109,7 +110,7 @@ int bench_eval_nfgen_c_float(const double q[3], double out[15])
 }}
 '''
     hand = f"""#include "hand_nf.h"
-static const hand_nf_params HP = {{ {world.n_obstacles}, {{ {", ".join(repr(v) for v in world.goal)} }},
+static const hand_nf_params HP = {{ {world.n_obstacles}, {{ {goal} }},
     {{ {ws.center[0]!r}, {ws.center[1]!r}, {ws.radius!r} }}, {{ {obs or "{0, 0, 0}"} }}, {gains} }};
 static double ho[HAND_NF_OUT];
 extern double bench_sink;

@@ -14,7 +14,7 @@ from nfgen.runtime.build import build_shared, load
 from nfgen.runtime.sim import Simulator, _SimConfig, _SimLog, runtime_sources
 from nfgen.world import World
 
-_SHIM_HEADER = """/* casadi_world.h - CasADi's generated function behind nfgen's evaluation interface. */
+_SHIM_HEADER = """/* casadi_world.h - CasADi's generated function behind nfgen's evaluation API. */
 #ifndef CASADI_WORLD_H
 #define CASADI_WORLD_H
 #undef NF_USE_GENERIC_NAMES
@@ -106,7 +106,7 @@ def time_simulations(
     params = sim.Params()
     fill_params(params, world)
     config = sim.Config(0, 1, 1, 0.0)
-    cfg = _SimConfig(1.0 / rate, 1, int(round(seconds * rate)), 0.0, 0, 0.0)
+    cfg = _SimConfig(1.0 / rate, 1, round(seconds * rate), 0.0, 0, 0.0)
     rec = _SimLog()  # no logging: NULL arrays
     ws = world.workspace
     start = (ctypes.c_double * 3)(
