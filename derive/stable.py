@@ -353,9 +353,11 @@ def head_block() -> Block:
     s = let("s", sp.Piecewise((1, t_big), (e, True)) * inv)  # C^kappa / D
     q = let("q", sp.Piecewise((e, t_big), (1, True)) * inv)  # beta / D
     ld = let("ld", m + log1p(e))  # log D
-    # R / D: q itself when there is no nearest factor (f_k = 1), else from logs (q/f_k
-    # could underflow where both are tiny).
-    qr = let("qR", sp.Piecewise((sp.exp(lr - ld), sp.Ne(NEAR_FLAG, 0)), (q, True)))
+    # R / D: q itself when there is no nearest factor (f_k = 1); else q / f_k, which is
+    # as accurate as q and f_k (exp(lR - ld) would carry the rounding of two large
+    # logarithms), unless q is so small that it may have lost digits to underflow.
+    q_ok = sp.StrictGreaterThan(q, sp.Rational(1, 2**60))
+    qr = let("qR", sp.Piecewise((q, sp.Eq(NEAR_FLAG, 0)), (q / kf, q_ok), (sp.exp(lr - ld), True)))
     w = let("w", sp.exp(-ld / kappa))  # D^(-1/kappa)
     # (grad beta, H beta) / R by the product rule on f_k R, with grad R / R = S and
     # H R / R = T + S S^T; times R / D.

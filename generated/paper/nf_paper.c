@@ -3,9 +3,9 @@
  * World "paper", 4 obstacle(s), double precision.
  * Provenance
  *   nfgen 0.1.0, SymPy 1.14.0
- *   template nf.c.jinja sha256:67da958f66ce454341a25b4e8066ccf9300e728ee78d24f4d7a237e5e8a17b91
+ *   template nf.c.jinja sha256:fd9f3151625276dcd12e2eed0d73d7f2346dc2bcfe507b9c55c3fa919ed2eee2
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:70246fa256beadac7f25151cc3cb27e830f7c40d15b342799f0a164f01aadc78
+ *   derivation sha256:fd3655aff9a05835dcaee6d38123bf97bdda94e6732ef5cc5ecb2ecefc9be02e
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power
@@ -22,6 +22,14 @@
 #define NF_TINY DBL_MIN
 #define NF_HUGE DBL_MAX
 #define NF_LN2 0.6931471805599453
+/* s += v with the rounding error carried in c (Kahan); used for the float sums. */
+#define NF_KAHAN(s, c, v) \
+    do { \
+        const double y_ = (v) - (c); \
+        const double t_ = (s) + y_; \
+        (c) = (t_ - (s)) - y_; \
+        (s) = t_; \
+    } while (0)
 /* A factor f is "near" its boundary when f < NF_NEAR (|r - c|^2 + r^2). */
 #define NF_NEAR 0.0001220703125
 
@@ -432,7 +440,7 @@ int nf_paper_eval(const nf_paper_params *prm, const double pose[3],
         const double s = inv*((t_big) ? (1.0) : (e));
         const double q = inv*((t_big) ? (e) : (1.0));
         const double ld = m + log1p(e);
-        const double qR = ((near != 0.0) ? (exp(lR - ld)) : (q));
+        const double qR = ((near == 0.0) ? (q) : (((q > 8.673617379884035e-19) ? (q/k_f) : (exp(lR - ld)))));
         const double w = exp(-ld*rk);
         const double gb_x = qR*(S_x*k_f + k_f_x);
         const double gb_y = qR*(S_y*k_f + k_f_y);

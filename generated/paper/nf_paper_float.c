@@ -3,9 +3,9 @@
  * World "paper", 4 obstacle(s), float precision.
  * Provenance
  *   nfgen 0.1.0, SymPy 1.14.0
- *   template nf.c.jinja sha256:67da958f66ce454341a25b4e8066ccf9300e728ee78d24f4d7a237e5e8a17b91
+ *   template nf.c.jinja sha256:fd9f3151625276dcd12e2eed0d73d7f2346dc2bcfe507b9c55c3fa919ed2eee2
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:70246fa256beadac7f25151cc3cb27e830f7c40d15b342799f0a164f01aadc78
+ *   derivation sha256:fd3655aff9a05835dcaee6d38123bf97bdda94e6732ef5cc5ecb2ecefc9be02e
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power
@@ -22,6 +22,14 @@
 #define NF_TINY FLT_MIN
 #define NF_HUGE FLT_MAX
 #define NF_LN2 0.6931472f
+/* s += v with the rounding error carried in c (Kahan); used for the float sums. */
+#define NF_KAHAN(s, c, v) \
+    do { \
+        const float y_ = (v) - (c); \
+        const float t_ = (s) + y_; \
+        (c) = (t_ - (s)) - y_; \
+        (s) = t_; \
+    } while (0)
 /* A factor f is "near" its boundary when f < NF_NEAR (|r - c|^2 + r^2). */
 #define NF_NEAR 0.015625f
 
@@ -151,6 +159,8 @@ int nf_paper_float_eval(const nf_paper_float_params *prm, const float pose[3],
     float T_xx = 0.0f;
     float T_xy = 0.0f;
     float T_yy = 0.0f;
+    float cS_x = 0.0f;
+    float cS_y = 0.0f;
     float PROD = 1.0f;
     /* The nearest factor, if a boundary is near: value and derivatives, its log. */
     float k_f = 1.0f, k_f_x = 0.0f, k_f_y = 0.0f, k_f_xx = 0.0f, k_f_yy = 0.0f, k_den = 1.0f, LK = 0.0f;
@@ -195,8 +205,8 @@ int nf_paper_float_eval(const nf_paper_float_params *prm, const float pose[3],
             const float inv = 1.0f/f;
             const float g_x = f_x*inv;
             const float g_y = f_y*inv;
-            S_x += g_x;
-            S_y += g_y;
+            NF_KAHAN(S_x, cS_x, g_x);
+            NF_KAHAN(S_y, cS_y, g_y);
             T_xx += f_xx*inv - (g_x*g_x);
             T_xy += -g_x*g_y;
             T_yy += f_yy*inv - (g_y*g_y);
@@ -239,8 +249,8 @@ int nf_paper_float_eval(const nf_paper_float_params *prm, const float pose[3],
                     const float inv = 1.0f/f;
                     const float g_x = f_x*inv;
                     const float g_y = f_y*inv;
-                    S_x += g_x;
-                    S_y += g_y;
+                    NF_KAHAN(S_x, cS_x, g_x);
+                    NF_KAHAN(S_y, cS_y, g_y);
                     T_xx += f_xx*inv - (g_x*g_x);
                     T_xy += -g_x*g_y;
                     T_yy += f_yy*inv - (g_y*g_y);
@@ -272,6 +282,8 @@ int nf_paper_float_eval(const nf_paper_float_params *prm, const float pose[3],
         T_xx = 0.0f;
         T_xy = 0.0f;
         T_yy = 0.0f;
+        cS_x = 0.0f;
+        cS_y = 0.0f;
         PROD = 1.0f;
         E = 0;
     /* Workspace boundary, eq. (3). */
@@ -295,8 +307,8 @@ int nf_paper_float_eval(const nf_paper_float_params *prm, const float pose[3],
                 const float inv = 1.0f/f;
                 const float g_x = f_x*inv;
                 const float g_y = f_y*inv;
-                S_x += g_x;
-                S_y += g_y;
+                NF_KAHAN(S_x, cS_x, g_x);
+                NF_KAHAN(S_y, cS_y, g_y);
                 T_xx += f_xx*inv - (g_x*g_x);
                 T_xy += -g_x*g_y;
                 T_yy += f_yy*inv - (g_y*g_y);
@@ -331,8 +343,8 @@ int nf_paper_float_eval(const nf_paper_float_params *prm, const float pose[3],
                         const float inv = 1.0f/f;
                         const float g_x = f_x*inv;
                         const float g_y = f_y*inv;
-                        S_x += g_x;
-                        S_y += g_y;
+                        NF_KAHAN(S_x, cS_x, g_x);
+                        NF_KAHAN(S_y, cS_y, g_y);
                         T_xx += f_xx*inv - (g_x*g_x);
                         T_xy += -g_x*g_y;
                         T_yy += f_yy*inv - (g_y*g_y);
@@ -432,7 +444,7 @@ int nf_paper_float_eval(const nf_paper_float_params *prm, const float pose[3],
         const float s = inv*((t_big) ? (1.0f) : (e));
         const float q = inv*((t_big) ? (e) : (1.0f));
         const float ld = m + log1pf(e);
-        const float qR = ((near != 0.0f) ? (expf(lR - ld)) : (q));
+        const float qR = ((near == 0.0f) ? (q) : (((q > 8.6736174e-19f) ? (q/k_f) : (expf(lR - ld)))));
         const float w = expf(-ld*rk);
         const float gb_x = qR*(S_x*k_f + k_f_x);
         const float gb_y = qR*(S_y*k_f + k_f_y);

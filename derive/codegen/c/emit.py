@@ -269,6 +269,16 @@ def emit_c(world: World, precision: Precision) -> dict[str, str]:
         ),
         "head": print_block(blocks["head"], printer, "h", out_targets, real),
     }
+    if precision == "float":
+        # Compensated (Kahan) sums for grad log beta in single precision: grad V is a
+        # difference of grad C and (C/kappa) S, and with N terms the plain sum's error
+        # (~N eps) is amplified by that cancellation (docs/numerics.md).
+        code["fold"] = [
+            f"NF_KAHAN({ln.split(' += ')[0]}, c{ln.split(' += ')[0]}, {ln.split(' += ')[1][:-1]});"
+            if ln.startswith(("S_x +=", "S_y +="))
+            else ln
+            for ln in code["fold"]
+        ]
     values = layout.param_values(world)
     context = {
         "names": names,
@@ -280,6 +290,7 @@ def emit_c(world: World, precision: Precision) -> dict[str, str]:
         "capacity": layout.capacity(world.n_obstacles),
         "renorm_block": RENORM_BLOCK[precision],
         "near_shift": NEAR_SHIFT[precision],
+        "compensated": ["S_x", "S_y"] if precision == "float" else [],
         "near_threshold": 2.0 ** -NEAR_SHIFT[precision],
         "splitter": CIRCLE[precision]["splitter"],
         "circle_shift": CIRCLE[precision]["shift"],
