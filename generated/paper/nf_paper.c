@@ -3,9 +3,9 @@
  * World "paper", 4 obstacle(s), double precision.
  * Provenance
  *   nfgen 0.1.0, SymPy 1.14.0
- *   template nf.c.jinja sha256:fd9f3151625276dcd12e2eed0d73d7f2346dc2bcfe507b9c55c3fa919ed2eee2
+ *   template nf.c.jinja sha256:0d2b8d3bc35904a6d7b015c8e5753efe26afeaf9d6d49400c78ed8edf918c182
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:fd3655aff9a05835dcaee6d38123bf97bdda94e6732ef5cc5ecb2ecefc9be02e
+ *   derivation sha256:4079fa3cfba32a1748d87050d9e6a6a62016617c237b3050d59c060b74e0a01a
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power
@@ -173,7 +173,7 @@ int nf_paper_eval(const nf_paper_params *prm, const double pose[3],
     }
     /* Pass 1: every factor into the sums; note a boundary that is near. */
     /* Workspace boundary, eq. (3). */
-{
+    {
         const double p_0x = prm->workspace[0];
         const double p_0y = prm->workspace[1];
         const double rho_0 = prm->workspace[2];
@@ -210,7 +210,6 @@ int nf_paper_eval(const nf_paper_params *prm, const double pose[3],
             T_yy += f_yy*inv - (g_y*g_y);
             PROD *= f;
         }
-
     }
     /* Obstacles, eq. (2), eqs. (6), (13), (26) in logarithmic form. */
     for (i0 = 0; i0 < NF_PAPER_N_OBSTACLES; i0 += 32) {
@@ -254,17 +253,13 @@ int nf_paper_eval(const nf_paper_params *prm, const double pose[3],
                     T_yy += f_yy*inv - (g_y*g_y);
                     PROD *= f;
                 }
-
             }
         }
         if (i1 < NF_PAPER_N_OBSTACLES) {
-        /* Before the next block: keep the product's exponent apart, PROD in [0.5, 1). */
-            {
-                int e;
-                PROD = frexp(PROD, &e);
-                E += e;
-            }
-
+            /* Before the next block: keep the product's exponent apart, PROD in [0.5, 1). */
+            int e;
+            PROD = frexp(PROD, &e);
+            E += e;
         }
     }
 
@@ -283,7 +278,7 @@ int nf_paper_eval(const nf_paper_params *prm, const double pose[3],
         PROD = 1.0;
         E = 0;
     /* Workspace boundary, eq. (3). */
-    if (k_idx >= 0) {
+        if (k_idx >= 0) {
             const double p_0x = prm->workspace[0];
             const double p_0y = prm->workspace[1];
             const double rho_0 = prm->workspace[2];
@@ -310,7 +305,6 @@ int nf_paper_eval(const nf_paper_params *prm, const double pose[3],
                 T_yy += f_yy*inv - (g_y*g_y);
                 PROD *= f;
             }
-
         }
         /* Obstacles, eq. (2), eqs. (6), (13), (26) in logarithmic form. */
         for (i0 = 0; i0 < NF_PAPER_N_OBSTACLES; i0 += 32) {
@@ -346,17 +340,13 @@ int nf_paper_eval(const nf_paper_params *prm, const double pose[3],
                         T_yy += f_yy*inv - (g_y*g_y);
                         PROD *= f;
                     }
-
                 }
             }
             if (i1 < NF_PAPER_N_OBSTACLES) {
-            /* Before the next block: keep the product's exponent apart, PROD in [0.5, 1). */
-                {
-                    int e;
-                    PROD = frexp(PROD, &e);
-                    E += e;
-                }
-
+                /* Before the next block: keep the product's exponent apart, PROD in [0.5, 1). */
+                int e;
+                PROD = frexp(PROD, &e);
+                E += e;
             }
         }
 

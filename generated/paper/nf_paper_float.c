@@ -3,9 +3,9 @@
  * World "paper", 4 obstacle(s), float precision.
  * Provenance
  *   nfgen 0.1.0, SymPy 1.14.0
- *   template nf.c.jinja sha256:fd9f3151625276dcd12e2eed0d73d7f2346dc2bcfe507b9c55c3fa919ed2eee2
+ *   template nf.c.jinja sha256:0d2b8d3bc35904a6d7b015c8e5753efe26afeaf9d6d49400c78ed8edf918c182
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:fd3655aff9a05835dcaee6d38123bf97bdda94e6732ef5cc5ecb2ecefc9be02e
+ *   derivation sha256:4079fa3cfba32a1748d87050d9e6a6a62016617c237b3050d59c060b74e0a01a
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power
@@ -175,7 +175,7 @@ int nf_paper_float_eval(const nf_paper_float_params *prm, const float pose[3],
     }
     /* Pass 1: every factor into the sums; note a boundary that is near. */
     /* Workspace boundary, eq. (3). */
-{
+    {
         const float p_0x = prm->workspace[0];
         const float p_0y = prm->workspace[1];
         const float rho_0 = prm->workspace[2];
@@ -212,7 +212,6 @@ int nf_paper_float_eval(const nf_paper_float_params *prm, const float pose[3],
             T_yy += f_yy*inv - (g_y*g_y);
             PROD *= f;
         }
-
     }
     /* Obstacles, eq. (2), eqs. (6), (13), (26) in logarithmic form. */
     for (i0 = 0; i0 < NF_PAPER_FLOAT_N_OBSTACLES; i0 += 4) {
@@ -256,17 +255,13 @@ int nf_paper_float_eval(const nf_paper_float_params *prm, const float pose[3],
                     T_yy += f_yy*inv - (g_y*g_y);
                     PROD *= f;
                 }
-
             }
         }
         if (i1 < NF_PAPER_FLOAT_N_OBSTACLES) {
-        /* Before the next block: keep the product's exponent apart, PROD in [0.5, 1). */
-            {
-                int e;
-                PROD = frexpf(PROD, &e);
-                E += e;
-            }
-
+            /* Before the next block: keep the product's exponent apart, PROD in [0.5, 1). */
+            int e;
+            PROD = frexpf(PROD, &e);
+            E += e;
         }
     }
 
@@ -287,7 +282,7 @@ int nf_paper_float_eval(const nf_paper_float_params *prm, const float pose[3],
         PROD = 1.0f;
         E = 0;
     /* Workspace boundary, eq. (3). */
-    if (k_idx >= 0) {
+        if (k_idx >= 0) {
             const float p_0x = prm->workspace[0];
             const float p_0y = prm->workspace[1];
             const float rho_0 = prm->workspace[2];
@@ -314,7 +309,6 @@ int nf_paper_float_eval(const nf_paper_float_params *prm, const float pose[3],
                 T_yy += f_yy*inv - (g_y*g_y);
                 PROD *= f;
             }
-
         }
         /* Obstacles, eq. (2), eqs. (6), (13), (26) in logarithmic form. */
         for (i0 = 0; i0 < NF_PAPER_FLOAT_N_OBSTACLES; i0 += 4) {
@@ -350,17 +344,13 @@ int nf_paper_float_eval(const nf_paper_float_params *prm, const float pose[3],
                         T_yy += f_yy*inv - (g_y*g_y);
                         PROD *= f;
                     }
-
                 }
             }
             if (i1 < NF_PAPER_FLOAT_N_OBSTACLES) {
-            /* Before the next block: keep the product's exponent apart, PROD in [0.5, 1). */
-                {
-                    int e;
-                    PROD = frexpf(PROD, &e);
-                    E += e;
-                }
-
+                /* Before the next block: keep the product's exponent apart, PROD in [0.5, 1). */
+                int e;
+                PROD = frexpf(PROD, &e);
+                E += e;
             }
         }
 
