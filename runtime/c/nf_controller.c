@@ -10,6 +10,8 @@
 #define NF_SQRT sqrtf
 #define NF_FABS fabsf
 #define NF_CEIL ceilf
+#define NF_FREXP frexpf
+#define NF_LDEXP ldexpf
 #else
 #define NF_C(x) x
 #define NF_SIN sin
@@ -17,6 +19,8 @@
 #define NF_SQRT sqrt
 #define NF_FABS fabs
 #define NF_CEIL ceil
+#define NF_FREXP frexp
+#define NF_LDEXP ldexp
 #endif
 
 int NF_API(controller_init)(nf_controller_state *state)
@@ -47,10 +51,22 @@ nf_controller_config NF_API(controller_default_config)(void)
 
 void NF_API(sym3_eig)(const nf_real a[9], nf_real w[3], nf_real v[9])
 {
-    nf_real m[9];
-    int i, j, k, p, q, sweep;
+    nf_real m[9], amax = NF_C(0.0);
+    int i, j, k, p, q, sweep, e = 0;
+    /* Work on a / 2^e with the largest |a_ij| in [0.5, 1) (exact). Near the overflow
+     * threshold the diagonal sum below overflowed and no rotation was done (found by
+     * fuzz/, inputs fuzz/regressions/controller_double/sym3-eig-large-entries and
+     * .../controller_float/..., docs/reliability.md finding F4); near the underflow
+     * threshold the rotations would lose digits to subnormals. NaN entries are left to
+     * the loop, which stops at once. */
     for (i = 0; i < 9; ++i) {
-        m[i] = a[i];
+        amax = NF_FABS(a[i]) > amax ? NF_FABS(a[i]) : amax;
+    }
+    if (amax > NF_C(0.0) && isfinite(amax)) {
+        (void)NF_FREXP(amax, &e);
+    }
+    for (i = 0; i < 9; ++i) {
+        m[i] = NF_LDEXP(a[i], -e);
         v[i] = (i % 4 == 0) ? NF_C(1.0) : NF_C(0.0);
     }
     /* Cyclic Jacobi: each rotation zeroes one off-diagonal pair; a 3x3 matrix converges
@@ -92,7 +108,7 @@ void NF_API(sym3_eig)(const nf_real a[9], nf_real w[3], nf_real v[9])
         }
     }
     for (i = 0; i < 3; ++i) {
-        w[i] = m[4 * i];
+        w[i] = NF_LDEXP(m[4 * i], e);
     }
     /* Sort ascending, moving eigenvector columns along. */
     for (i = 0; i < 2; ++i) {
@@ -184,6 +200,28 @@ static void nf_escape_amplitudes(const nf_params *p, nf_real dx, nf_real dy, nf_
     *a1 = NF_C(2.0) * p->w * lam * dy / p->a2;
 }
 
+/* Signed distance from (x, y) to the nearest boundary of the free space: inflated
+ * obstacles and the workspace circle (negative outside the free space, NaN for NaN). */
+static nf_real nf_clearance(const nf_params *p, nf_real x, nf_real y)
+{
+    const nf_real wx = x - p->workspace[0], wy = y - p->workspace[1];
+    nf_real best = p->workspace[2] - NF_SQRT(wx * wx + wy * wy);
+    int i;
+    for (i = 0; i < NF_N_OBSTACLES; ++i) {
+        const nf_real dx = x - p->obstacle[i][0], dy = y - p->obstacle[i][1];
+        const nf_real d = NF_SQRT(dx * dx + dy * dy) - p->obstacle[i][2];
+        best = d < best ? d : best;
+    }
+    return best;
+}
+
+/* How far eq. (27) with amplitudes (a1, b1) can move the robot in one period:
+ * max |v| = |a1| + |b1| times 2 pi / w. */
+static nf_real nf_escape_reach(const nf_params *p, nf_real a1, nf_real b1)
+{
+    return (NF_FABS(a1) + NF_FABS(b1)) * (NF_C(6.283185307179586) / p->w);
+}
+
 int NF_API(controller_step)(nf_controller_state *state, const nf_params *params,
     const nf_controller_config *config, const nf_real pose[3], nf_real t, nf_controller_out *out)
 {
@@ -256,16 +294,32 @@ int NF_API(controller_step)(nf_controller_state *state, const nf_params *params,
             {
                 /* Body frame: the mean drift of eq. (27) is [b1, a1 a2/(2w)] at heading theta. */
                 const nf_real c = NF_COS(pose[2]), s = NF_SIN(pose[2]);
-                nf_escape_amplitudes(params, c * nx + s * ny, -s * nx + c * ny, &state->b1,
-                    &state->a1);
+                nf_real b1, a1;
+                nf_escape_amplitudes(params, c * nx + s * ny, -s * nx + c * ny, &b1, &a1);
+                /* Eq. (27) is open loop: start it only where one period of it cannot
+                 * reach a boundary. Near the workspace edge V is flat (V -> 1) and the
+                 * test of Sec. 5.1 also holds where there is no saddle; escaping there
+                 * drove the robot out of the free space (tests/test_property_based.py,
+                 * docs/reliability.md, finding F5). */
+                if (nf_clearance(params, pose[0], pose[1]) >= nf_escape_reach(params, a1, b1)) {
+                    state->b1 = b1;
+                    state->a1 = a1;
+                    state->dir[0] = nx;
+                    state->dir[1] = ny;
+                    state->have_dir = 1;
+                    state->escaping = 1;
+                    state->t_start = t;
+                    state->t_end = NF_C(-1.0);
+                }
             }
-            state->dir[0] = nx;
-            state->dir[1] = ny;
-            state->have_dir = 1;
-            state->escaping = 1;
-            state->t_start = t;
-            state->t_end = NF_C(-1.0);
         }
+    }
+    /* A running escape ends within half a period's reach of a boundary: one control step
+     * moves the robot less than that for control periods below pi / w (0.5 s). */
+    if (state->escaping
+        && !(nf_clearance(params, pose[0], pose[1])
+            >= NF_C(0.5) * nf_escape_reach(params, state->a1, state->b1))) {
+        state->escaping = 0;
     }
     if (state->escaping) {
         if (in_region) {

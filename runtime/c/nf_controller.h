@@ -71,7 +71,11 @@ nf_controller_config NF_API(controller_default_config)(void);
 
 /* One control step at pose (x [m], y [m], theta [rad], unwrapped) and time t [s].
  * Fills out (always) and returns out->error. On any error the wheel speeds and the
- * platform command are zero (never NaN) and a running escape is cancelled. */
+ * platform command are zero (never NaN) and a running escape is cancelled.
+ * Eq. (27) is open loop, so an escape starts only where the clearance to every boundary
+ * (inflated obstacles, workspace) is at least one period's reach, (|a1| + |b1|) 2 pi / w,
+ * and ends once the clearance falls below half of it; this assumes a control period
+ * below pi / w (0.5 s for the default w). */
 int NF_API(controller_step)(nf_controller_state *state, const nf_params *params,
     const nf_controller_config *config, const nf_real pose[3], nf_real t, nf_controller_out *out);
 

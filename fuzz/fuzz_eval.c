@@ -1,0 +1,96 @@
+/* fuzz_eval.c - libFuzzer target: the generated nf_<world>_eval (both precisions, chosen
+ * by NF_WORLD_HEADER). One input = one parameter set and up to 8 poses; see nf_fuzz.h
+ * for the decoding and the invariants. */
+#include "nf_fuzz.h"
+
+#if NF_IS_FLOAT && defined(NF_FUZZ_DIFF)
+/* Differential check: the double build of the same world at the same (float) inputs.
+ * NF_FUZZ_DIFF_HEADER names its header, NF_FUZZ_DIFF_PREFIX its prefix (nf_paper_). */
+#undef NF_USE_GENERIC_NAMES
+#include NF_FUZZ_DIFF_HEADER
+#define FZ_CAT2(a, b) a##b
+#define FZ_CAT(a, b) FZ_CAT2(a, b)
+#define FZ_D(name) FZ_CAT(NF_FUZZ_DIFF_PREFIX, name)
+
+static void fz_diff(const nf_params *p, const nf_real *q, int pcheck, const nf_eval_out *out)
+{
+    FZ_D(params) d;
+    FZ_D(eval_out) o;
+    double qd[3];
+    int i, k, code;
+    for (k = 0; k < 3; ++k) {
+        d.goal[k] = (double)p->goal[k];
+        d.workspace[k] = (double)p->workspace[k];
+        qd[k] = (double)q[k];
+    }
+    for (i = 0; i < NF_N_OBSTACLES; ++i) {
+        for (k = 0; k < 3; ++k) {
+            d.obstacle[i][k] = (double)p->obstacle[i][k];
+        }
+    }
+    d.kappa = (double)p->kappa;
+    d.k_w = (double)p->k_w;
+    d.a = (double)p->a;
+    d.b_bar = (double)p->b_bar;
+    d.eps_g = (double)p->eps_g;
+    d.eps_e = (double)p->eps_e;
+    d.eps_f = (double)p->eps_f;
+    d.eps_s = (double)p->eps_s;
+    d.a1 = (double)p->a1;
+    d.a2 = (double)p->a2;
+    d.w = (double)p->w;
+    d.b1 = (double)p->b1;
+    d.wheel_radius = (double)p->wheel_radius;
+    d.track = (double)p->track;
+    d.wheel_speed_max = (double)p->wheel_speed_max;
+    code = FZ_D(eval)(&d, qd, &o);
+    /* The float build decides inside/outside on its own roundings: compare where both
+     * evaluate. V is well conditioned; allow 2^-14 relative (float: |log C| ulps). */
+    if (fz_strict() >= 1 && pcheck == NF_OK && fz_physical(p, q) && code == 0 && out != NULL) {
+        const double tol = 6.103515625e-05 * (o.V > 1e-30 ? o.V : 1e-30) + 1e-37;
+        if (!(fabs((double)out->V - o.V) <= tol)) {
+            fprintf(stderr, "\nfloat V %.9g, double V %.17g\n", (double)out->V, o.V);
+            fz_fail("|V_float - V_double| <= 2^-14 V_double", p, q, code);
+        }
+    }
+}
+#endif
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    fz_in in;
+    /* Heap blocks of exactly the API's sizes, so that ASan sees any read beyond them. */
+    nf_params *p = (nf_params *)malloc(sizeof *p);
+    nf_real *q = (nf_real *)malloc(3 * sizeof *q);
+    nf_real prev[3];
+    nf_eval_out out;
+    int pcheck, k, n;
+    if (p == NULL || q == NULL) {
+        abort();
+    }
+    in.p = data;
+    in.n = size;
+    fz_params(&in, p);
+    pcheck = nf_params_check(p);
+    FZ_CHECK(pcheck == NF_OK || pcheck == NF_ERR_PARAMS, p, p->goal, pcheck);
+    FZ_CHECK(nf_params_check(p) == pcheck, p, p->goal, pcheck);
+    prev[0] = p->goal[0];
+    prev[1] = p->goal[1];
+    prev[2] = p->goal[2];
+    n = 1 + fz_u8(&in) % 8;
+    for (k = 0; k < n; ++k) {
+        fz_pose(&in, p, prev, q);
+        const int code = fz_check_eval(p, q, pcheck, &out);
+#if NF_IS_FLOAT && defined(NF_FUZZ_DIFF)
+        fz_diff(p, q, pcheck, code == NF_OK ? &out : NULL);
+#else
+        (void)code;
+#endif
+        memcpy(prev, q, sizeof prev);
+    }
+    free(q);
+    free(p);
+    return 0;
+}
