@@ -255,7 +255,11 @@ def regeneration(world: World, workdir: Path) -> dict[str, float]:
         )
     )
     out = {}
-    for backend in ("nfgen", "casadi"):
+    # nfgen twice with an empty block cache: "cold" derives (as the first run after a
+    # change of nfgen itself), "warm" finds the printed blocks (any later model change).
+    env = {**os.environ, "NFGEN_CACHE": str(workdir / "cache")}
+    env.pop("NFGEN_NO_CACHE", None)
+    for key, backend in (("nfgen_cold", "nfgen"), ("nfgen", "nfgen"), ("casadi", "casadi")):
         t0 = time.perf_counter()
         proc = subprocess.run(
             [
@@ -264,13 +268,14 @@ def regeneration(world: World, workdir: Path) -> dict[str, float]:
                 "nfgen.benchmarks.regen",
                 backend,
                 str(path),
-                str(workdir / backend),
+                str(workdir / key),
             ],
             capture_output=True,
             text=True,
             check=True,
+            env=env,
         )
-        out[backend] = {"wall_s": time.perf_counter() - t0} | json.loads(proc.stdout)
+        out[key] = {"wall_s": time.perf_counter() - t0} | json.loads(proc.stdout)
     return out
 
 
@@ -331,6 +336,23 @@ def peak_rss_generate(n: int, workdir: Path) -> float:
     return int(proc.stdout.strip()) / 1024.0
 
 
+def _regen_row(regen: dict) -> dict:
+    # derive + generate + gcc -O2 in a fresh process: without the block cache (derive_s)
+    # and with it (regen_s: any regeneration after a model change, since the printed
+    # blocks do not depend on the world).
+    return {
+        "derive_s": regen["nfgen_cold"]["wall_s"],
+        "regen_s": regen["nfgen"]["wall_s"],
+        "casadi_derive_s": regen["casadi"]["wall_s"],
+        "compile_s": regen["nfgen"]["compile_s"],
+        "casadi_compile_s": regen["casadi"]["compile_s"],
+        "c_bytes": regen["nfgen"]["c_bytes"],
+        "text_bytes": regen["nfgen"]["text_bytes"],
+        "casadi_c_bytes": regen["casadi"]["c_bytes"],
+        "casadi_text_bytes": regen["casadi"]["text_bytes"],
+    }
+
+
 def run(
     base: World,
     ns: list[int],
@@ -338,9 +360,18 @@ def run(
     poses: int = 1000,
     with_sim: bool = True,
     progress=None,
+    regen_only: tuple[int, ...] = (),
 ) -> dict:
+    """Timing, regeneration and sizes per N of ``ns``; regeneration and sizes only for
+    the N of ``regen_only`` (the controller step is not timed there)."""
     results: dict = {}
     with tempfile.TemporaryDirectory(prefix="nfgen-bench-") as tmp:
+        for n in regen_only:
+            regen = regeneration(bench_world(base, n), Path(tmp) / f"r{n}")
+            row = {"n": n} | _regen_row(regen)
+            results[str(n)] = row
+            if progress:
+                progress(row)
         for n in ns:
             world = bench_world(base, n)
             pts = np.array(free_space_points(world, poses, seed=n), dtype=float)
@@ -357,14 +388,7 @@ def run(
                 "timing": timing,
                 "ratio_to_casadi": timing["nfgen_c"]["median"] / timing["casadi_c"]["median"],
                 "ratio_to_hand": timing["nfgen_c"]["median"] / timing["hand_c"]["median"],
-                "derive_s": regen["nfgen"]["wall_s"],
-                "casadi_derive_s": regen["casadi"]["wall_s"],
-                "compile_s": regen["nfgen"]["compile_s"],
-                "casadi_compile_s": regen["casadi"]["compile_s"],
-                "c_bytes": regen["nfgen"]["c_bytes"],
-                "text_bytes": regen["nfgen"]["text_bytes"],
-                "casadi_c_bytes": regen["casadi"]["c_bytes"],
-                "casadi_text_bytes": regen["casadi"]["text_bytes"],
+                **_regen_row(regen),
                 "lambdify_ns": lambdify_ns(world, pts),
                 "agreement": agree,
             }

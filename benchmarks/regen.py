@@ -36,9 +36,12 @@ def main(argv: list[str]) -> None:
 
     world = parse_world(Path(world_file).read_bytes(), source=world_file, name="bench")
     if backend == "nfgen":
-        from nfgen.derive.codegen.c.emit import emit_c
+        # What `nfgen generate` does: printed blocks from the cache (derived when it is
+        # cold or NFGEN_NO_CACHE=1), rendered without SymPy.
+        from nfgen import blockcache
+        from nfgen.derive.codegen.c.render import render_c
 
-        files = emit_c(world, "double")
+        files = render_c(world, "double", blockcache.printed_blocks("double"))
         for name, text in files.items():
             (out_dir / name).write_text(text)
         src = out_dir / "nf_bench.c"

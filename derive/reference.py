@@ -30,7 +30,10 @@ from nfgen.derive import nf
 from nfgen.derive.program import Program
 from nfgen.derive.symbols import POSE, WORKSPACE, ParamLayout, kappa, obstacle_symbols, x, y
 from nfgen.errors import UsageError
-from nfgen.world import World
+from nfgen.world import (
+    World,
+    free_space_violation,
+)
 
 # Scalar stand-ins for the chain rule on V(C, beta).
 _C, _B = sp.symbols("C beta", positive=True)
@@ -167,18 +170,6 @@ def _compiled(n: int):
     prog = reference_program(n)
     betas = tuple(f"beta_{i}" for i in range(n + 1))
     return prog.mpmath_function((*OUTPUT_NAMES, *betas)), prog
-
-
-def free_space_violation(world: World, pose: Sequence[float]) -> str | None:
-    """Why ``pose`` is not in the closed free space, or None if it is (float test)."""
-    px_, py_ = float(pose[0]), float(pose[1])
-    ws = world.workspace
-    if (px_ - ws.center[0]) ** 2 + (py_ - ws.center[1]) ** 2 > ws.radius**2:
-        return f"outside the workspace (radius {ws.radius:g} around {list(ws.center)})"
-    for i, o in enumerate(world.obstacles, start=1):
-        if (px_ - o.center[0]) ** 2 + (py_ - o.center[1]) ** 2 < o.rho**2:
-            return f"inside obstacle #{i} (centre {list(o.center)}, radius + margin {o.rho:g})"
-    return None
 
 
 def working_digits(world: World, pose: Sequence[float], dps: int) -> int:

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from nfgen.world import World
+from nfgen.world import GAIN_NAMES, World
 
 x, y, theta = sp.symbols("x y theta", real=True)
 POSE = (x, y, theta)
@@ -24,7 +24,6 @@ kappa, k_w, a, b_bar, eps_g, eps_e, eps_f = sp.symbols(
     "kappa k_w a b_bar epsilon_g epsilon_e epsilon_f", positive=True
 )
 GAINS = (kappa, k_w, a, b_bar, eps_g, eps_e, eps_f)
-GAIN_NAMES = ("kappa", "k_w", "a", "b_bar", "eps_g", "eps_e", "eps_f")
 
 # Workspace boundary (obstacle 0 of the paper): centre p_0 and radius rho_0.
 p0x, p0y = sp.symbols("p_0x p_0y", real=True)

@@ -14,6 +14,7 @@ import hashlib
 import math
 import re
 import tomllib
+from collections.abc import Sequence
 from dataclasses import dataclass, fields
 from importlib import resources
 
@@ -116,11 +117,14 @@ class World:
 # Schema: table -> {key: kind}. Kinds: "num", "vec2", "vec3". Required keys have no
 # default in the dataclass; optional tables/keys are listed in _OPTIONAL.
 
+#: The [gains] keys, in the order of the generated params struct.
+GAIN_NAMES = ("kappa", "k_w", "a", "b_bar", "eps_g", "eps_e", "eps_f")
+
 _SCHEMA: dict[str, dict[str, str]] = {
     "workspace": {"center": "vec2", "radius": "num"},
     "goal": {"pose": "vec3"},
     "obstacle": {"center": "vec2", "radius": "num", "margin": "num"},
-    "gains": {k: "num" for k in ("kappa", "k_w", "a", "b_bar", "eps_g", "eps_e", "eps_f")},
+    "gains": {k: "num" for k in GAIN_NAMES},
     "saddle": {k: "num" for k in ("eps_s", "a1", "a2", "w", "b1")},
     "robot": {k: "num" for k in ("wheel_radius", "track", "wheel_speed_max")},
 }
@@ -542,3 +546,15 @@ def _check_geometry(world: World) -> None:
                 f"goal ({gx:g}, {gy:g}) lies {where} obstacle #{i} (radius + margin {o.rho:g})",
                 "move the goal into free space or move the obstacle",
             )
+
+
+def free_space_violation(world: World, pose: Sequence[float]) -> str | None:
+    """Why ``pose`` is not in the closed free space, or None if it is (float test)."""
+    px_, py_ = float(pose[0]), float(pose[1])
+    ws = world.workspace
+    if (px_ - ws.center[0]) ** 2 + (py_ - ws.center[1]) ** 2 > ws.radius**2:
+        return f"outside the workspace (radius {ws.radius:g} around {list(ws.center)})"
+    for i, o in enumerate(world.obstacles, start=1):
+        if (px_ - o.center[0]) ** 2 + (py_ - o.center[1]) ** 2 < o.rho**2:
+            return f"inside obstacle #{i} (centre {list(o.center)}, radius + margin {o.rho:g})"
+    return None

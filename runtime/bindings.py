@@ -8,8 +8,9 @@ from functools import cached_property
 
 import numpy as np
 
+from nfgen import blockcache
 from nfgen.derive.codegen import layout
-from nfgen.derive.codegen.c.emit import CNames, emit_c
+from nfgen.derive.codegen.c.render import CNames, render_c
 from nfgen.runtime.build import FLOAT_FLAGS, build_shared, load
 from nfgen.world import World
 
@@ -54,7 +55,9 @@ class NfLibrary:
 
     @cached_property
     def sources(self) -> dict[str, str]:
-        return emit_c(self.world, self.precision) | dict(self.extra_sources)
+        return render_c(
+            self.world, self.precision, blockcache.printed_blocks(self.precision)
+        ) | dict(self.extra_sources)
 
     @cached_property
     def lib(self) -> ctypes.CDLL:

@@ -14,7 +14,8 @@ from importlib import resources
 
 import numpy as np
 
-from nfgen.derive.codegen.c.emit import CNames, emit_c
+from nfgen import blockcache
+from nfgen.derive.codegen.c.render import CNames, render_c
 from nfgen.errors import UsageError
 from nfgen.runtime.bindings import fill_params, struct_type
 from nfgen.runtime.build import FLOAT_FLAGS, build_shared, load
@@ -133,7 +134,10 @@ class Simulator:
 
     @cached_property
     def lib(self) -> ctypes.CDLL:
-        sources = emit_c(self.world, self.precision) | runtime_sources()
+        sources = (
+            render_c(self.world, self.precision, blockcache.printed_blocks(self.precision))
+            | runtime_sources()
+        )
         header = self.names.stem + ".h"
         flags = ["-O2", f'-DNF_WORLD_HEADER="{header}"']
         if self.precision == "float":

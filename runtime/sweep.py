@@ -99,9 +99,9 @@ def grid_starts(world: World, nx: int, ny: int, nth: int = 1) -> np.ndarray:
     -------
     numpy.ndarray
         ``(n, 3)`` poses ``[x, y, theta]``, ordered by y, then x, then heading; only those
-        for which :func:`nfgen.derive.reference.free_space_violation` finds nothing.
+        for which :func:`nfgen.world.free_space_violation` finds nothing.
     """
-    from nfgen.derive.reference import free_space_violation
+    from nfgen.world import free_space_violation
 
     if nx * ny * nth > MAX_POSES * 4:  # the free space holds at most ~pi/4 of the square
         raise UsageError(
@@ -137,7 +137,7 @@ def random_starts(world: World, n: int, seed: int = 0) -> np.ndarray:
     numpy.ndarray
         ``(n, 3)`` poses ``[x, y, theta]``.
     """
-    from nfgen.derive.reference import free_space_violation
+    from nfgen.world import free_space_violation
 
     if not 0 <= n <= MAX_POSES:
         raise UsageError("--random", f"{n} poses is not in 0..{MAX_POSES}", "give a smaller N")
@@ -320,7 +320,7 @@ def _chunks(
 
 
 def _check_starts(world: World, starts: Sequence[Sequence[float]] | np.ndarray) -> list:
-    from nfgen.derive.reference import free_space_violation
+    from nfgen.world import free_space_violation
 
     arr = np.asarray(starts, dtype=float)
     if arr.size == 0:

@@ -6,7 +6,7 @@ import hashlib
 import json
 
 from nfgen.derive.codegen import layout, provenance
-from nfgen.derive.codegen.c.emit import RENORM_BLOCK, CNames, emit_c
+from nfgen.derive.codegen.c.render import RENORM_BLOCK, CNames, render_c
 from nfgen.world import World
 
 
@@ -70,11 +70,22 @@ def manifest(world: World, files: dict[str, str | bytes], casadi_info: dict | No
     return json.dumps(doc, indent=2, sort_keys=False) + "\n"
 
 
-def generate_files(world: World, with_casadi: bool = True) -> dict[str, str | bytes]:
-    """All generated files for ``world``: C (double, float), CasADi functions, manifest."""
+def generate_files(
+    world: World, with_casadi: bool = True, printed: dict[str, dict] | None = None
+) -> dict[str, str | bytes]:
+    """All generated files for ``world``: C (double, float), CasADi functions, manifest.
+
+    ``printed`` maps a precision to its printed C blocks (``emit.printed_blocks``), e.g.
+    from a cache; a precision missing there is derived.
+    """
     files: dict[str, str | bytes] = {}
-    files |= emit_c(world, "double")
-    files |= emit_c(world, "float")
+    for precision in ("double", "float"):
+        blocks = (printed or {}).get(precision)
+        if blocks is None:
+            from nfgen.derive.codegen.c.emit import printed_blocks
+
+            blocks = printed_blocks(precision)
+        files |= render_c(world, precision, blocks)
     casadi_info = None
     if with_casadi:
         from nfgen.derive.codegen.casadi.emit import emit_casadi

@@ -8,8 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from nfgen.derive.symbols import GAIN_NAMES
-from nfgen.world import World
+from nfgen.world import GAIN_NAMES, World
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.h.jinja sha256:c93c91656fabbedd5a7c508721a2bf1c0577b018ea84bbff6e45b85f091237b1
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:4079fa3cfba32a1748d87050d9e6a6a62016617c237b3050d59c060b74e0a01a
+ *   derivation sha256:abe81a15425c918e2a1013ce5472cbe8ceb9f0df21071b03f911fe02c1bc249e
  */
 #ifndef NF_PAPER_H
 #define NF_PAPER_H

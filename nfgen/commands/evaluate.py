@@ -54,7 +54,7 @@ def evaluate_backend(world, pose: tuple[float, float, float], backend: str, dps:
             "u_ref": out["u_ref"],
         }
     from nfgen.derive.codegen.casadi.emit import casadi_functions
-    from nfgen.derive.reference import free_space_violation
+    from nfgen.world import free_space_violation
 
     why = free_space_violation(world, pose)
     if why:

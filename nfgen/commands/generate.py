@@ -56,17 +56,25 @@ def setup(p: argparse.ArgumentParser):
         action="store_true",
         help="regenerate in memory and compare with DIR; exit 1 with a diff if stale",
     )
+    p.add_argument(
+        "--no-casadi",
+        action="store_true",
+        help="C and manifest only (skips SymPy when the C blocks are cached: fastest regeneration)",
+    )
     return run
 
 
 def run(args: argparse.Namespace) -> int:
     world = load_world(args.world, args.name)  # before the heavy imports: bad input fails fast
+    from nfgen import blockcache
     from nfgen.derive.codegen.bundle import generate_files
 
     out = Path(args.out) if args.out else Path("generated") / world.name
     if out.exists() and not out.is_dir():
         raise UsageError("--out", f"{out} exists and is not a directory", "give a directory path")
-    files = generate_files(world)
+    # The printed C blocks do not depend on the world: cached across runs (blockcache).
+    printed = {p: blockcache.printed_blocks(p) for p in ("double", "float")}
+    files = generate_files(world, with_casadi=not args.no_casadi, printed=printed)
     if args.check:
         problems = compare_tree(files, out)
         payload = {

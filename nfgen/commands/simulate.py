@@ -76,8 +76,8 @@ def saddle_option(text: str | None) -> tuple[bool, float | None]:
 
 
 def run_simulate(args: argparse.Namespace) -> int:
-    from nfgen.derive.reference import free_space_violation
     from nfgen.runtime.sim import SimOptions, simulator
+    from nfgen.world import free_space_violation
 
     world = load_world(args.world, args.name)
     start = parse_numbers(args.start, 3, "--start", "X,Y,THETA, e.g. --start -2,-0.48,1.5")

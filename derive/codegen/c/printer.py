@@ -9,33 +9,12 @@ expression), compact ternaries for ``Piecewise``, and local names for symbols.
 
 from __future__ import annotations
 
-import struct
-from typing import Literal
-
 import sympy as sp
 from sympy.codegen.ast import float32, float64, real
 from sympy.printing.c import C99CodePrinter
 from sympy.printing.precedence import precedence
 
-Precision = Literal["double", "float"]
-
-
-def _to_float32(v: float) -> float:
-    return struct.unpack("f", struct.pack("f", v))[0]
-
-
-def float32_literal(value: float) -> str:
-    """The shortest decimal that reads back as the float32 nearest ``value``, with ``f``."""
-    target = _to_float32(value)
-    if target == int(target) and abs(target) < 2.0**24:
-        return f"{int(target)}.0f"
-    for digits in range(1, 10):
-        text = f"{target:.{digits}g}"
-        if _to_float32(float(text)) == target:
-            break
-    if "e" not in text and "." not in text and "inf" not in text and "nan" not in text:
-        text += ".0"
-    return text + "f"
+from nfgen.derive.codegen.c.literals import Precision, literal
 
 
 class NfCPrinter(C99CodePrinter):
@@ -49,10 +28,7 @@ class NfCPrinter(C99CodePrinter):
 
     # -- constants -------------------------------------------------------------------
     def _literal(self, value: float) -> str:
-        if self.precision == "float":
-            return float32_literal(float(value))
-        text = repr(float(value))
-        return text if ("." in text or "e" in text or "inf" in text) else text + ".0"
+        return literal(self.precision, value)
 
     def _print_Float(self, expr: sp.Float) -> str:
         return self._literal(float(expr))

@@ -1,0 +1,118 @@
+"""Render the C source and header of a world from printed blocks (no SymPy).
+
+The printed blocks (:func:`nfgen.derive.codegen.c.emit.printed_blocks`) do not depend on
+the world: only the obstacle count, the default parameters and the names do. Keeping this
+step free of SymPy lets a regeneration after a model change skip the derivation when the
+caller has the printed blocks already (``nfgen generate`` caches them, see
+:mod:`nfgen.blockcache`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import jinja2
+
+from nfgen.derive.codegen import layout, provenance
+from nfgen.derive.codegen.c.literals import Precision, literal
+from nfgen.world import GAIN_NAMES, World
+
+#: Factors per renormalisation of their product. Each factor is at most ~2^29
+#: (coordinates within 1e4 m), so 32 factors stay below 2^1023 in double and 4 below
+#: 2^127 in float.
+RENORM_BLOCK = {"double": 32, "float": 4}
+
+#: nf_circle: Veltkamp splitter 2^ceil(p/2) + 1 for p mantissa bits, and the switch to
+#: the exact evaluation at |value| < 2^-shift |r - c|^2, where the plain sum's error
+#: (about 8 eps |r - c|^2) would exceed 2^(shift + 3) eps of the value: 2^-42 in double,
+#: 2^-17 in float.
+CIRCLE = {
+    "double": {"splitter": 2.0**27 + 1, "shift": 8},
+    "float": {"splitter": 2.0**12 + 1, "shift": 4},
+}
+
+#: A factor counts as near its boundary below 2^-shift (|r - c|^2 + r^2): there its
+#: log-derivative terms (1/f^2) would lose ~shift bits to cancellation (~4 digits in
+#: double, ~2 in float), so it is handled exactly instead.
+NEAR_SHIFT = {"double": 13, "float": 6}
+
+_TEMPLATE_DIR = "templates"
+
+
+@lru_cache(maxsize=1)
+def _environment() -> jinja2.Environment:
+    return jinja2.Environment(
+        loader=jinja2.PackageLoader("nfgen.derive.codegen.c", _TEMPLATE_DIR),
+        trim_blocks=True,
+        lstrip_blocks=True,
+        keep_trailing_newline=True,
+        undefined=jinja2.StrictUndefined,
+        autoescape=False,
+    )
+
+
+@dataclass(frozen=True)
+class CNames:
+    """Identifiers of one world and precision: every exported name carries ``prefix``."""
+
+    world: str
+    precision: Precision
+
+    @property
+    def prefix(self) -> str:
+        return f"nf_{self.world}_float_" if self.precision == "float" else f"nf_{self.world}_"
+
+    @property
+    def macro(self) -> str:
+        return self.prefix.upper()
+
+    @property
+    def stem(self) -> str:
+        return self.prefix.rstrip("_")
+
+    @property
+    def real(self) -> str:
+        return "float" if self.precision == "float" else "double"
+
+
+def render_c(world: World, precision: Precision, printed: dict) -> dict[str, str]:
+    """Source and header for ``world`` in ``precision`` from its printed blocks."""
+    names = CNames(world.name, precision)
+    real = names.real
+    context = {
+        "names": names,
+        "world": world,
+        "real": real,
+        "lit": lambda v: literal(precision, v),
+        "f": "f" if precision == "float" else "",
+        "n_obstacles": world.n_obstacles,
+        "capacity": layout.capacity(world.n_obstacles),
+        "renorm_block": RENORM_BLOCK[precision],
+        "near_shift": NEAR_SHIFT[precision],
+        "compensated": ["S_x", "S_y"] if precision == "float" else [],
+        "near_threshold": 2.0 ** -NEAR_SHIFT[precision],
+        "splitter": CIRCLE[precision]["splitter"],
+        "circle_shift": CIRCLE[precision]["shift"],
+        "circle_threshold": 2.0 ** -CIRCLE[precision]["shift"],
+        "exponent_clamp": 120 if precision == "float" else 1000,
+        "param_fields": layout.PARAM_FIELDS,
+        "out_fields": layout.OUT_FIELDS,
+        "return_codes": layout.RETURN_CODES,
+        "values": layout.param_values(world),
+        "unpack": printed["unpack"],
+        "code": printed["code"],
+        "selected": printed["selected"],
+        "sum_names": printed["sum_names"],
+        "pose": tuple(printed["pose"]),
+        "versions": provenance.versions(),
+        "derivation_sha256": provenance.derivation_sha256(),
+        "gain_names": GAIN_NAMES,
+    }
+    env = _environment()
+    files = {}
+    for template, suffix in (("nf.h.jinja", ".h"), ("nf.c.jinja", ".c")):
+        context["template"] = template
+        context["template_sha256"] = provenance.template_sha256(template)
+        files[names.stem + suffix] = env.get_template(template).render(context)
+    return files
