@@ -208,3 +208,20 @@ def test_casadi_files_load_and_match(tmp_path) -> None:
     g = ca.Function.load(str(REPO / "generated" / "paper" / "nf_paper_eval.casadi"))
     assert g.name_in() == ["pose", "goal", "workspace", "obstacle", "gains"]
     assert g.name_out() == ["V", "grad", "hess", "grad_norm", "u_new", "u_ref"]
+
+
+def test_editing_a_template_without_regenerating_fails_the_check(monkeypatch) -> None:
+    import jinja2
+
+    from nfgen.commands.generate import compare_tree
+    from nfgen.derive.codegen.c import render
+
+    env = render._environment()
+    sources = {name: env.loader.get_source(env, name)[0] for name in ("nf.c.jinja", "nf.h.jinja")}
+    sources["nf.c.jinja"] = sources["nf.c.jinja"].replace(
+        "#define NF_TINY", "/* an edit */\n#define NF_TINY", 1
+    )
+    edited = env.overlay(loader=jinja2.DictLoader(sources))
+    monkeypatch.setattr(render, "_environment", lambda: edited)
+    problems = compare_tree(generate_files(default_world()), REPO / "generated" / "paper")
+    assert problems and any("+/* an edit */" in p for p in problems), problems
