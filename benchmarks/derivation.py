@@ -15,7 +15,8 @@ import time
 
 import sympy as sp
 
-from nfgen.derive import reference, stable
+from nfgen.derive import reference
+from nfgen.derive.codegen.c import emit
 
 
 def measure(n: int) -> dict[str, float]:
@@ -38,8 +39,10 @@ def measure(n: int) -> dict[str, float]:
 
 
 def stable_blocks_seconds() -> float:
+    """Derive and print every block of the generated C (double), as without a cache."""
+    emit.derived_blocks.cache_clear()
     t0 = time.perf_counter()
-    stable.goal_block(), stable.workspace_block(), stable.obstacle_block(), stable.head_block()
+    emit.printed_blocks("double")
     return time.perf_counter() - t0
 
 
@@ -52,7 +55,10 @@ def main(argv: list[str]) -> None:
             f"{n:5d} {m['derive_s']:9.3f} {m['program_s']:9.3f} {m['expand_s']:8.3f} "
             f"{m['program_ops']:7d} {m['distinct_nodes']:7d}"
         )
-    print(f"stable blocks for code generation (independent of N): {stable_blocks_seconds():.3f} s")
+    print(
+        "stable blocks of the generated C, derived and printed (independent of N): "
+        f"{stable_blocks_seconds():.3f} s"
+    )
 
 
 if __name__ == "__main__":

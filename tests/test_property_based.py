@@ -15,7 +15,9 @@
     workspace edge and left the free space; fixed in runtime/c/nf_controller.c). The
     clearance is checked at every control instant (the log) and, wherever the robot
     could reach a boundary within one period, along the exact arc of the held command
-    (v, omega) in between.
+    (v, omega) in between. With measurement noise sigma the true pose may cross a
+    boundary by up to NOISE_DEPTH sigma (finding F7: a start within the noise of a
+    boundary; 0.5 sigma seen in the long run).
 
 Case counts are recorded in docs/reliability.md; NFGEN_PROPERTY_SCALE=k multiplies every
 max_examples by k (the long run there).
@@ -48,6 +50,8 @@ def examples(n: int) -> int:
 #: Newton-step distance below which a pose counts as "at a critical point".
 CRITICAL_RADIUS = 1e-3
 GRAD_TOL = 1e-9
+#: With measurement noise sigma, the depth (in sigma) the true pose may cross a boundary.
+NOISE_DEPTH = 4.0
 HESS_TOL = 1e-7
 
 GAINS = {
@@ -198,8 +202,15 @@ def _check_closed_loop(world: World, precision: str, start_seed: int, opts: SimO
     summ = res.summary()
     context = (world.name, precision, start, opts, summ)
     assert summ["finite"], context
-    assert summ["min_clearance"] > 0, context
-    assert arc_clearance(seen, res.log, 1.0 / opts.rate) > 0, context
+    # The controller acts on the measured pose. Without noise the robot never leaves the
+    # free space; with noise sigma, from a start within ~sigma of a boundary it cannot
+    # tell which side it is on, and the true pose may cross by a fraction of sigma
+    # (finding F7, docs/reliability.md: up to 0.5 sigma seen). The bound is the largest
+    # noise sample of a run (~4 sigma for 2000 steps of Gaussian noise): the margin of
+    # the world file must cover the pose error.
+    allowed = -NOISE_DEPTH * opts.noise_sigma
+    assert summ["min_clearance"] > allowed, context
+    assert arc_clearance(seen, res.log, 1.0 / opts.rate) > allowed, context
 
 
 @settings(max_examples=examples(25), deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -243,6 +254,27 @@ def test_no_escape_is_started_next_to_the_workspace_boundary() -> None:
     summ = res.summary()
     assert summ["min_clearance"] > 0 and summ["controller_errors"] == 0, summ
     assert arc_clearance(world, res.log, 0.01) > 0
+
+
+def test_measurement_noise_next_to_a_boundary_crosses_it_by_a_fraction_of_sigma() -> None:
+    """Finding F7 (docs/reliability.md), from the long run: a start 5e-12 m outside
+    obstacle 1 of the paper world. Exact measurements keep the robot out; with noise
+    sigma = 1e-4 the controller, fooled by the noise, crosses the inflated boundary by
+    up to about sigma / 2 (and stops while the measured pose is inside: code 3)."""
+    world = default_world()
+    start = (-0.1848309806760472, -0.7266183828676419, -2.5394290850887)
+    sim = simulator(world)
+    opts = SimOptions(saddle_detection=False, duration=5.0)
+    assert sim.run(start, opts).summary()["min_clearance"] > 0
+    sigma = 1e-4
+    depths = []
+    for seed in range(5):
+        res = sim.run(
+            start, SimOptions(saddle_detection=False, duration=5.0, noise_sigma=sigma, seed=seed)
+        )
+        depths.append(-res.summary()["min_clearance"] / sigma)
+        assert 3 in set(res.log["error"].astype(int).tolist())  # stopped while "inside"
+    assert max(depths) > 0 and max(depths) < 1.0, depths
 
 
 def test_random_world_is_valid_and_deterministic() -> None:
