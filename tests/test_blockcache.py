@@ -86,3 +86,25 @@ def test_the_key_changes_with_the_derivation(monkeypatch: pytest.MonkeyPatch) ->
     monkeypatch.setattr(blockcache.provenance, "derivation_sha256", lambda: "0" * 64)
     assert blockcache.entry_path("double") != a
     assert blockcache.entry_path("float") != blockcache.entry_path("double")
+
+
+def test_check_derives_afresh_and_ignores_the_cache(tmp_path: Path) -> None:
+    cache = tmp_path / "cache"
+    _generate(tmp_path / "a", cache)
+    entry = next(p for p in cache.iterdir() if "-double-" in p.name)
+    doc = json.loads(entry.read_text())
+    doc["code"]["head"].insert(0, "/* tampered */")
+    entry.write_text(json.dumps(doc))
+    tampered = _generate(tmp_path / "b", cache)  # a plain run trusts the cache ...
+    assert b"/* tampered */" in tampered["nf_paper.c"]
+    env = os.environ | {"NFGEN_CACHE": str(cache)}
+    repo = Path(__file__).resolve().parents[1]
+    for directory, expect in ((repo / "generated" / "paper", 0), (tmp_path / "b", 1)):
+        proc = subprocess.run(  # ... --check does not
+            [sys.executable, "-m", "nfgen", "generate", "--check", "--out", str(directory)],
+            capture_output=True,
+            text=True,
+            env=env,
+            check=False,
+        )
+        assert proc.returncode == expect, proc.stdout + proc.stderr

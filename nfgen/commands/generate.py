@@ -72,8 +72,15 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("generated") / world.name
     if out.exists() and not out.is_dir():
         raise UsageError("--out", f"{out} exists and is not a directory", "give a directory path")
+    if args.check and args.no_casadi:
+        raise UsageError(
+            "--no-casadi",
+            "cannot be combined with --check",
+            "drop --no-casadi: --check compares the whole tree",
+        )
     # The printed C blocks do not depend on the world: cached across runs (blockcache).
-    printed = {p: blockcache.printed_blocks(p) for p in ("double", "float")}
+    # --check is the authority on staleness, so it derives afresh.
+    printed = None if args.check else {p: blockcache.printed_blocks(p) for p in ("double", "float")}
     files = generate_files(world, with_casadi=not args.no_casadi, printed=printed)
     if args.check:
         problems = compare_tree(files, out)
