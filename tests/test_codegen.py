@@ -170,7 +170,8 @@ def test_c_double_float_and_casadi_agree_with_the_reference(world_key) -> None:
         assert code == 0
         assert _rel(out["grad"], g) <= 1e-9 and _rel(out["hess"], h) <= 1e-7, q
         res = cas(q)
-        assert _rel(np.asarray(res[1]).ravel(), g) <= 1e-4  # plain polynomial near boundaries
+        assert _rel(np.asarray(res[1]).ravel(), g) <= 1e-9, q
+        assert _rel(np.asarray(res[2]), h) <= 1e-7, q
         qf = tuple(float(np.float32(v)) for v in q)
         code, out = flt.evaluate(qf)
         if code == 3 or free_space_violation(fworld, qf):
@@ -225,3 +226,20 @@ def test_editing_a_template_without_regenerating_fails_the_check(monkeypatch) ->
     monkeypatch.setattr(render, "_environment", lambda: edited)
     problems = compare_tree(generate_files(default_world()), REPO / "generated" / "paper")
     assert problems and any("+/* an edit */" in p for p in problems), problems
+
+
+def test_casadi_nearest_factor_is_exact_on_and_next_to_a_boundary(paper_world) -> None:
+    # SX simplifies (a + b) - a to b, which would undo TwoSum; nf_circle's error-free
+    # transformations must survive the translation (translate.accurate_circle).
+    from nfgen.derive.codegen.casadi.emit import casadi_functions
+
+    cas = casadi_functions(paper_world)["nf_paper_eval_world"]
+    for gap in (1e-6, 1e-9, 1e-12, 1e-14):
+        q = (0.0, -0.67 + gap, 0.3)  # above obstacle 1 (centre (0, -1), radius + margin 0.33)
+        ref = evaluate(paper_world, q)
+        res = cas(q)
+        g = [float(v) for v in ref.grad]
+        assert _rel(np.asarray(res[1]).ravel(), g) <= 1e-12, (
+            gap,
+            _rel(np.asarray(res[1]).ravel(), g),
+        )

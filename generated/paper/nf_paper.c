@@ -5,7 +5,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.c.jinja sha256:0d2b8d3bc35904a6d7b015c8e5753efe26afeaf9d6d49400c78ed8edf918c182
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:abe81a15425c918e2a1013ce5472cbe8ceb9f0df21071b03f911fe02c1bc249e
+ *   derivation sha256:16c14dc39e5a3e0bad30160c563c123a6d89b413f2a05b689146d6b5cdb86d39
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power

@@ -16,8 +16,8 @@ import sympy as sp
 
 from nfgen.derive import stable
 from nfgen.derive.codegen import layout
-from nfgen.derive.codegen.c.emit import RENORM_BLOCK, derived_blocks
-from nfgen.derive.codegen.casadi.translate import SXTranslator
+from nfgen.derive.codegen.c.emit import CIRCLE, RENORM_BLOCK, derived_blocks
+from nfgen.derive.codegen.casadi.translate import SXTranslator, accurate_circle
 from nfgen.derive.symbols import GAIN_NAMES, GAINS, GOAL, OBSTACLE, WORKSPACE, theta, x, y
 from nfgen.world import World
 
@@ -41,9 +41,9 @@ def build_eval(n: int) -> tuple[list[ca.SX], list[ca.SX]]:
     The blocks of the C loop, unrolled, with one difference of strategy: the nearest
     factor is always kept apart (chosen with if_else as the pass goes) instead of only
     when a boundary is near; the others are folded into the log-derivative sums and the
-    product (rescaled every RENORM_BLOCK factors by 2^-floor(log2)). CasADi has no error-free
-    transformations: the nearest factor is the plain polynomial, so accuracy within
-    ~1e-6 of a boundary is that of plain double arithmetic.
+    product (rescaled every RENORM_BLOCK factors by 2^-floor(log2)). The nearest factor's
+    value is recomputed with the error-free transformations of the C helper nf_circle
+    (translate.accurate_circle), so it keeps its relative accuracy on the boundary.
     """
     pose, goal, ws = ca.SX.sym("pose", 3), ca.SX.sym("goal", 3), ca.SX.sym("workspace", 3)
     obstacle, gains = ca.SX.sym("obstacle", 3, n), ca.SX.sym("gains", len(GAINS))
@@ -56,6 +56,9 @@ def build_eval(n: int) -> tuple[list[ca.SX], list[ca.SX]]:
 
     out = _run(blocks["workspace"], base)
     near = [out[k] for k in names]
+    # The nearest circle (centre, radius, sign of its factor): its value is recomputed
+    # exactly below, as the C code's second pass does.
+    geom = [ws[0], ws[1], ws[2], ca.SX(-1.0)]
     sums = [ca.SX(0)] * len(stable.SUM_NAMES)
     prod, e_total = ca.SX(1), ca.SX(0)
     for i in range(n):
@@ -69,11 +72,17 @@ def build_eval(n: int) -> tuple[list[ca.SX], list[ca.SX]]:
         sums = [s + contrib[k] for s, k in zip(sums, stable.SUM_NAMES, strict=True)]
         prod = prod * fold[0]
         near = [ca.if_else(nearer, b, a) for a, b in zip(near, cand, strict=True)]
+        cand_geom = [obstacle[0, i], obstacle[1, i], obstacle[2, i], ca.SX(1.0)]
+        geom = [ca.if_else(nearer, b, a) for a, b in zip(geom, cand_geom, strict=True)]
         if (i + 1) % RENORM_BLOCK["double"] == 0 or i == n - 1:
             ok = ca.logic_and(prod > 0, prod <= 1.7976931348623157e308)
             e = ca.if_else(ok, ca.floor(ca.log(ca.if_else(ok, prod, 1.0)) / math.log(2.0)), 0.0)
             prod, e_total = prod * 2.0 ** (-e), e_total + e
 
+    circle = CIRCLE["double"]
+    near[0] = geom[3] * accurate_circle(
+        pose[0], geom[0], pose[1], geom[1], geom[2], circle["splitter"], 2.0 ** -circle["shift"]
+    )
     goal_out = _run(blocks["goal"], base)
     env = base | {sp.Symbol(k, real=True): v for k, v in goal_out.items()}
     env |= dict(zip(stable.SUMS, sums, strict=True))

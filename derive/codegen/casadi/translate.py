@@ -13,6 +13,8 @@ import casadi as ca
 import sympy as sp
 from sympy.codegen.cfunctions import log1p
 
+from nfgen.derive.codegen.c.render import CIRCLE
+
 _UNARY = {
     sp.exp: ca.exp,
     sp.log: ca.log,
@@ -56,8 +58,9 @@ class SXTranslator:
             return ca.SX(0)
         if e.is_Number:
             return ca.SX(float(e))
-        if type(e).__name__ == "circle":  # nfgen.derive.stable.circle: plain polynomial
-            return self(e.polynomial())
+        if type(e).__name__ == "circle":  # nfgen.derive.stable.circle, as nf_circle
+            c = CIRCLE["double"]
+            return accurate_circle(*(self(a) for a in e.args), c["splitter"], 2.0 ** -c["shift"])
         if isinstance(e, sp.Piecewise):
             out = self(e.args[-1].expr)
             if e.args[-1].cond != sp.true:
@@ -123,3 +126,45 @@ class SXTranslator:
         if isinstance(e, sp.Not):
             return ca.logic_not(args[0])
         raise NotImplementedError(f"no CasADi translation for {type(e).__name__}: {e}")
+
+
+def _opaque(v: ca.SX) -> ca.SX:
+    """v, hidden from SX's construction-time simplification ((a + b) - a -> b would undo
+    TwoSum). fmin with the largest double is exact for every finite v."""
+    return ca.fmin(v, 1.7976931348623157e308)
+
+
+def _two_sum(a: ca.SX, b: ca.SX) -> tuple[ca.SX, ca.SX]:
+    t = _opaque(a + b)
+    bb = t - a
+    return t, (a - (t - bb)) + (b - bb)
+
+
+def _two_square(a: ca.SX, splitter: float) -> tuple[ca.SX, ca.SX]:
+    c = splitter * a
+    hi = c - (c - a)
+    lo = a - hi
+    p = a * a
+    return p, ((hi * hi - p) + 2.0 * hi * lo) + lo * lo
+
+
+def accurate_circle(
+    x: ca.SX, cx: ca.SX, y: ca.SX, cy: ca.SX, r: ca.SX, splitter: float, threshold: float
+) -> ca.SX:
+    """(x - cx)^2 + (y - cy)^2 - r^2 as the C helper nf_circle computes it: the plain sum,
+    or, where it cancels (|value| < threshold |r - c|^2), error-free transformations
+    (TwoSum, Veltkamp/Dekker squares), to about one rounding of the value."""
+    dx, dy = x - cx, y - cy
+    d2 = dx * dx + dy * dy
+    plain = d2 - r * r
+    dxh, dxl = _two_sum(x, -cx)
+    dyh, dyl = _two_sum(y, -cy)
+    sx, ex = _two_square(dxh, splitter)
+    sy, ey = _two_square(dyh, splitter)
+    sr, er = _two_square(r, splitter)
+    t, te = _two_sum(sx, sy)
+    u, ue = _two_sum(t, -sr)
+    exact = u + (
+        ((te + ue) + ((ex + ey) - er)) + (2.0 * (dxh * dxl + dyh * dyl) + (dxl * dxl + dyl * dyl))
+    )
+    return ca.if_else(ca.fabs(plain) >= threshold * d2, plain, exact)
