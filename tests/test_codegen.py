@@ -228,18 +228,26 @@ def test_editing_a_template_without_regenerating_fails_the_check(monkeypatch) ->
     assert problems and any("+/* an edit */" in p for p in problems), problems
 
 
-def test_casadi_nearest_factor_is_exact_on_and_next_to_a_boundary(paper_world) -> None:
+def test_casadi_nearest_factor_keeps_its_accuracy_next_to_a_boundary(monkeypatch) -> None:
     # SX simplifies (a + b) - a to b, which would undo TwoSum; nf_circle's error-free
-    # transformations must survive the translation (translate.accurate_circle).
-    from nfgen.derive.codegen.casadi.emit import casadi_functions
+    # transformations must survive the translation (translate.accurate_circle). The pose
+    # is the worst of 1500 for the plain polynomial in a 64-obstacle world: 1.1e-12 m
+    # inside the workspace edge, kappa = 5, V near 1.
+    from nfgen.benchmarks.accuracy import world_for
+    from nfgen.derive.codegen.casadi import emit as casadi_emit
 
-    cas = casadi_functions(paper_world)["nf_paper_eval_world"]
-    for gap in (1e-6, 1e-9, 1e-12, 1e-14):
-        q = (0.0, -0.67 + gap, 0.3)  # above obstacle 1 (centre (0, -1), radius + margin 0.33)
-        ref = evaluate(paper_world, q)
-        res = cas(q)
-        g = [float(v) for v in ref.grad]
-        assert _rel(np.asarray(res[1]).ravel(), g) <= 1e-12, (
-            gap,
-            _rel(np.asarray(res[1]).ravel(), g),
-        )
+    world = world_for(64, 5.0)
+    q = (4.869607744683539, -1.1344251464540838, 2.8509864619715852)
+    ref = evaluate(world, q)
+    g = [float(v) for v in ref.grad]
+    h = [[float(v) for v in row] for row in ref.hessian]
+
+    def errors() -> tuple[float, float]:
+        res = casadi_emit.casadi_functions(world)[f"nf_{world.name}_eval_world"](q)
+        return _rel(np.asarray(res[1]).ravel(), g), _rel(np.asarray(res[2]), h)
+
+    eg, eh = errors()
+    assert eg <= 1e-12 and eh <= 1e-12, (eg, eh)
+    plain = lambda x, cx, y, cy, r, *_: (x - cx) ** 2 + (y - cy) ** 2 - r**2  # noqa: E731
+    monkeypatch.setattr(casadi_emit, "accurate_circle", plain)
+    assert min(errors()) > 1e-6  # the pose discriminates: the plain form fails here
