@@ -196,8 +196,8 @@ class circle(sp.Function):  # lower case: printed as the C helper nf_circle
     Near the circle the plain polynomial cancels: 1e-12 m from a boundary it keeps only
     a few digits, and grad V (which grows like 1/beta_i there) inherits that error.
     Emitters print it as a helper that switches to error-free transformations when
-    |value| < 2^-8 (|r - c|^2) (C), or as the plain polynomial (CasADi). Its derivatives
-    are the polynomial's.
+    |value| < 2^-8 (|r - c|^2): nf_circle in C, translate.accurate_circle in CasADi SX.
+    Its derivatives are the polynomial's.
     """
 
     nargs = 5
