@@ -35,7 +35,7 @@ def _regen(r: dict) -> str:
 
 def _row(r: dict) -> str:
     if "timing" not in r:
-        return f"{r['n']:5d} | (regeneration only){' ' * 98}| {_regen(r)}"
+        return f"{r['n']:5d} | (regeneration and code size only) | {_regen(r)}"
     t = r["timing"]
     sim = r.get("simulation")
     sim_txt = f"  sim {sim['nfgen_ms']:.1f}/{sim['casadi_ms']:.1f} ms" if sim else ""
