@@ -822,24 +822,29 @@ def test_main_rejects_hostile_world(
 # -- limits that must be cheap --------------------------------------------------------
 
 
-def test_ten_thousand_obstacles_rejected_quickly(cli_runs: dict[tuple[str, str], Run]) -> None:
-    # In process, without interpreter start-up: parsing plus the count limit only.
+def test_ten_thousand_obstacles_rejected_before_the_pairwise_check(
+    cli_runs: dict[tuple[str, str], Run], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # The count limit comes before the O(N^2) geometry check (structural, not timed:
+    # speed belongs in benchmarks).
+    import nfgen.world as world_module
+
+    def no_geometry(*args, **kwargs):
+        raise AssertionError("the pairwise geometry check ran")
+
     data = world_toml(grid_obstacles(10_000)).encode()
-    start = time.perf_counter()
+    monkeypatch.setattr(world_module, "_check_geometry", no_geometry)
     with pytest.raises(WorldError, match="10000 obstacles, more than the limit"):
         parse_world(data, source="many.toml", name="many")
-    assert time.perf_counter() - start < 3.0
-    # Through the CLI, started concurrently with the other cases: still no O(N^2) work.
-    assert cli_runs["ten-thousand-obstacles", "generate"].seconds < 20.0
+    check_rejected(cli_runs["ten-thousand-obstacles", "generate"])
 
 
-def test_pairwise_check_at_the_limit_is_vectorised() -> None:
-    # 4096 obstacles, the most allowed: 8 million pairs, checked in blocks with numpy.
+def test_pairwise_check_at_the_limit_finds_the_one_clash() -> None:
+    # 4096 obstacles, the most allowed: 8 million pairs (checked in blocks with numpy),
+    # of which the last obstacle's with its neighbour is the only overlap.
     clash = [*grid_obstacles(MAX_OBSTACLES - 1), (-4.0, 0.5, 0.001, 0.0)]
-    start = time.perf_counter()
     with pytest.raises(WorldError, match=rf"#{MAX_OBSTACLES} of {MAX_OBSTACLES}.*overlaps"):
         parse_world(world_toml(clash).encode(), source="limit.toml", name="limit")
-    assert time.perf_counter() - start < 5.0
 
 
 def test_huge_file_is_refused_without_reading_it(
