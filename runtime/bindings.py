@@ -37,6 +37,12 @@ def fill_params(params: ctypes.Structure, world: World) -> None:
             setattr(params, name, value)
 
 
+def generated_sources(world: World, precision: str) -> dict[str, str]:
+    """The world's generated C source and header, rendered from the cached printed blocks
+    (derived on a cache miss): what the simulator and the bindings compile."""
+    return render_c(world, precision, blockcache.printed_blocks(precision))
+
+
 @dataclass
 class NfLibrary:
     """The generated evaluation function of one world and precision, loaded via ctypes."""
@@ -55,9 +61,7 @@ class NfLibrary:
 
     @cached_property
     def sources(self) -> dict[str, str]:
-        return render_c(
-            self.world, self.precision, blockcache.printed_blocks(self.precision)
-        ) | dict(self.extra_sources)
+        return generated_sources(self.world, self.precision) | dict(self.extra_sources)
 
     @cached_property
     def lib(self) -> ctypes.CDLL:

@@ -14,10 +14,9 @@ from importlib import resources
 
 import numpy as np
 
-from nfgen import blockcache
-from nfgen.derive.codegen.c.render import CNames, render_c
+from nfgen.derive.codegen.c.render import CNames
 from nfgen.errors import UsageError
-from nfgen.runtime.bindings import fill_params, struct_type
+from nfgen.runtime.bindings import fill_params, generated_sources, struct_type
 from nfgen.runtime.build import FLOAT_FLAGS, build_shared, load
 from nfgen.world import World
 
@@ -134,10 +133,7 @@ class Simulator:
 
     @cached_property
     def lib(self) -> ctypes.CDLL:
-        sources = (
-            render_c(self.world, self.precision, blockcache.printed_blocks(self.precision))
-            | runtime_sources()
-        )
+        sources = generated_sources(self.world, self.precision) | runtime_sources()
         header = self.names.stem + ".h"
         flags = ["-O2", f'-DNF_WORLD_HEADER="{header}"']
         if self.precision == "float":

@@ -15,12 +15,10 @@ deterministic, so the result does not depend on the backend or the number of wor
 
 from __future__ import annotations
 
-import contextlib
 import io
 import math
 import os
 import signal
-import tempfile
 import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
@@ -30,6 +28,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from nfgen.errors import UsageError
+from nfgen.fsio import write_file_atomically
 from nfgen.runtime.sim import ALGORITHMS, SimOptions, check_options, simulator
 from nfgen.world import World
 
@@ -615,30 +614,7 @@ def plot_sweep(
         buf = io.BytesIO()
         fig.savefig(buf, format=ext, dpi=120)
         path = Path(out_dir) / f"{stem}.{ext}"
-        _write_atomically(path, buf.getvalue())
+        write_file_atomically(path, buf.getvalue())
         paths.append(path)
     plt.close(fig)
     return paths
-
-
-def _write_atomically(path: Path, data: bytes) -> None:
-    """Write via a temporary file in the same directory and a rename, mode 0666 & ~umask.
-
-    (:func:`nfgen.fsio.write_file_atomically` would leave the picture readable by its
-    owner only: its temporary file comes from ``mkstemp``, mode 0600.)
-    """
-    path.parent.mkdir(parents=True, exist_ok=True)
-    umask = os.umask(0o022)
-    os.umask(umask)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            os.fchmod(fh.fileno(), 0o666 & ~umask)
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
