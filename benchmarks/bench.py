@@ -30,7 +30,7 @@ from nfgen.analysis.checks import free_space_points
 from nfgen.benchmarks import agreement
 from nfgen.benchmarks.ctemplates import render
 from nfgen.derive.codegen.c.emit import CNames, emit_c
-from nfgen.runtime.build import build_shared, load
+from nfgen.runtime.build import build_shared, compiler, host_isa, load
 from nfgen.synthetic import lattice_obstacles, world_toml
 from nfgen.world import World, parse_world
 
@@ -375,6 +375,16 @@ def machine() -> dict:
     cc = subprocess.run(["gcc", "--version"], capture_output=True, text=True, check=False)
     info["gcc"] = cc.stdout.splitlines()[0] if cc.stdout else "unknown"
     info["load_average"] = os.getloadavg()
+    # The target every library of the run was compiled for (runtime/build.py: host_isa).
+    flags = host_isa(compiler())[0]
+    info["target_flags"] = list(flags)
+    resolved = subprocess.run(
+        ["gcc", *flags, "-Q", "--help=target"], capture_output=True, text=True, check=False
+    )
+    for line in resolved.stdout.splitlines():
+        if line.strip().startswith("-march="):
+            info["march"] = line.split()[-1]
+            break
     return info
 
 

@@ -2,8 +2,16 @@
 
 The simulator, ``nfgen eval --backend c`` and the tests all load generated C through
 ctypes. Libraries are cached under ``$NFGEN_CACHE`` (default ``~/.cache/nfgen``), keyed
-by a hash of the sources, compiler and flags, and written atomically (compiled to a
-temporary name, then renamed), so that concurrent processes never load half a file.
+by a hash of the sources, compiler, flags and target instruction set, and written
+atomically (compiled to a temporary name, then renamed), so that concurrent processes
+never load half a file.
+
+Libraries built here run on this machine, so they are compiled for its instruction set
+(``-march=native``: AVX2 or AVX-512 lanes for the obstacle loop instead of SSE2's two
+doubles). That changes speed only, never a bit of the results: the generated loop fixes
+the order of every sum in its lanes, and ``-std=c99`` keeps FMA contraction off
+(tests/test_host_isa.py compares the bits). ``NFGEN_MARCH`` overrides the target (say
+``x86-64`` for a cache shared by different machines; empty for the compiler's default).
 """
 
 from __future__ import annotations
@@ -15,6 +23,7 @@ import shutil
 import subprocess
 import tempfile
 from collections.abc import Mapping, Sequence
+from functools import cache
 from pathlib import Path
 
 from nfgen.cache import cache_dir
@@ -37,17 +46,40 @@ def compiler() -> str:
     return cc
 
 
+@cache
+def host_isa(cc: str, march: str | None = None) -> tuple[tuple[str, ...], str]:
+    """The target flags for libraries built on this machine, and a key for the cache: the
+    compiler's predefined macros under those flags (its instruction-set features), so that
+    a cache shared by different machines never hands one a library for another. No flag
+    where the compiler refuses the target."""
+    march = os.environ.get("NFGEN_MARCH", "native") if march is None else march
+    flags = (f"-march={march}",) if march else ()
+    proc = subprocess.run(
+        [cc, *flags, "-dM", "-E", "-x", "c", os.devnull],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    if proc.returncode != 0 and flags:
+        return host_isa(cc, "")
+    macros = "\n".join(sorted(proc.stdout.splitlines()))
+    return flags, hashlib.sha256(macros.encode()).hexdigest()
+
+
 def build_shared(
     sources: Mapping[str, str],
     flags: Sequence[str] = ("-O2",),
     libs: Sequence[str] = ("-lm",),
     tag: str = "lib",
+    march: str | None = None,
 ) -> Path:
-    """Compile ``{file name: text}`` (``.c`` and ``.h``) into a shared library; return its path."""
+    """Compile ``{file name: text}`` (``.c`` and ``.h``) into a shared library; return its
+    path. ``march``: the target instruction set (None: ``host_isa``'s, $NFGEN_MARCH or native)."""
     cc = compiler()
-    all_flags = [*STRICT_FLAGS, *flags, "-fPIC", "-shared"]
+    isa_flags, isa_key = host_isa(cc, march)
+    all_flags = [*STRICT_FLAGS, *isa_flags, *flags, "-fPIC", "-shared"]
     key = hashlib.sha256()
-    for part in (cc, *all_flags, *libs):
+    for part in (cc, isa_key, *all_flags, *libs):
         key.update(part.encode() + b"\0")
     for name in sorted(sources):
         key.update(name.encode() + b"\0" + sources[name].encode() + b"\0")

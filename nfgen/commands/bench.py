@@ -144,7 +144,7 @@ def run(args: argparse.Namespace) -> int:
         with tempfile.TemporaryDirectory() as tmp:
             payload["generate_peak_rss_mib_n256"] = peak_rss_generate(256, Path(tmp))
     payload["cost_model"] = cost_model(results)
-    payload["machine"] = machine()
+    payload["machine"] = machine()  # before the text: its title names the compile target
     text = "" if args.json else bench_text(results, args.passes, payload, world.name)
     # Optional and separate (deploy, issue 12): the float step on an emulated Cortex-M4F.
     from nfgen.commands import bench_mcu

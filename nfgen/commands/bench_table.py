@@ -23,6 +23,13 @@ def _ns(t: dict, key: str) -> str:
     return f"{t[key]['median']:.1f}"
 
 
+def _target(machine: dict) -> str:
+    """Every library of the run is compiled for this target (runtime/build.py, host_isa)."""
+    flags = " ".join(machine.get("target_flags", [])) or "the compiler's default target"
+    march = f" = {machine['march']}" if "march" in machine else ""
+    return f"; C at -O2, {flags}{march}"
+
+
 def bench_text(results: dict, passes: int, payload: dict, world: str = "") -> str:
     rows = sorted(results.values(), key=lambda r: r["n"])
     timed = [r for r in rows if "timing" in r]
@@ -36,7 +43,8 @@ def bench_text(results: dict, passes: int, payload: dict, world: str = "") -> st
         "x CasADi",
         "x hand",
         "x indep",
-        title=f"controller step [ns], median of {passes} passes over 1000 poses",
+        title=f"controller step [ns], median of {passes} passes over 1000 poses"
+        + _target(payload.get("machine", {})),
     )
     precision = table(
         "N",
