@@ -3,9 +3,9 @@
  * World "paper", 4 obstacle(s), float precision.
  * Provenance
  *   nfgen 0.1.0, SymPy 1.14.0
- *   template nf.c.jinja sha256:7be45c4fa411fc6fba496ae29556192668dbd4e570a4dd19acd109d28918e3bd
+ *   template nf.c.jinja sha256:65fecda7a1af6e57001fabfe2849d70803b1cc6f51ef51123a4597f805404ed9
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:2a227cf864514d494e45351d22f21d18a71779f516f2f4664ca3259d135bb43c
+ *   derivation sha256:ac7c60bf3bc59cd0bfb9a8035d1a4215d4512b58eafcb2c2b497c82907043dc8
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power
@@ -196,19 +196,15 @@ static void nf_zero(nf_paper_float_eval_out *out)
 static int nf_all_finite(const nf_paper_float_eval_out *out)
 {
     /* x * 0 is 0 for finite x and NaN for Inf or NaN: one test for all outputs, no
-     * branches (and no false alarm from adding large finite values). */
-    float acc = out->V * 0.0f + out->grad_norm * 0.0f;
-    int k;
-    for (k = 0; k < 3; ++k) {
-        acc += out->grad[k] * 0.0f;
-    }
-    for (k = 0; k < 9; ++k) {
-        acc += out->hess[k] * 0.0f;
-    }
-    for (k = 0; k < 2; ++k) {
-        acc += out->u_new[k] * 0.0f + out->u_ref[k] * 0.0f;
-    }
-    return acc == 0.0f;
+     * branches (and no false alarm from adding large finite values); four independent
+     * sums, so that the test is not a chain of 17 dependent additions. */
+    const float z = 0.0f;
+    const float a = out->V * z + out->grad_norm * z + out->grad[0] * z + out->grad[1] * z;
+    const float b = out->grad[2] * z + out->hess[0] * z + out->hess[1] * z + out->hess[2] * z;
+    const float c = out->hess[4] * z + out->hess[5] * z + out->hess[8] * z + out->u_new[0] * z;
+    const float d = out->u_new[1] * z + out->u_ref[0] * z + out->u_ref[1] * z;
+    /* hess[3], [6], [7] are copies of [1], [2], [5]. */
+    return (a + b) + (c + d) == z;
 }
 
 /* O(1) parameter checks done on every call; NaN fails every comparison. */
@@ -241,7 +237,7 @@ static NF_NOINLINE int nf_obstacle_lanes(const float *o_x, const float *o_y,
     float l_S_x[NF_LANES], l_S_y[NF_LANES], l_T_xx[NF_LANES], l_T_xy[NF_LANES], l_T_yy[NF_LANES], l_PROD[NF_LANES], l_min[NF_LANES], l_flag[NF_LANES];
     int32_t l_E[NF_LANES];
     float flag = 0.0f;
-    int l, lg, lb;
+    int l, lg, lb, w;
     for (l = 0; l < NF_LANES; ++l) {
         l_S_x[l] = 0.0f;
         l_S_y[l] = 0.0f;
@@ -338,23 +334,30 @@ static NF_NOINLINE int nf_obstacle_lanes(const float *o_x, const float *o_y,
             l_E[l] += nf_exponent(l_PROD[l]);
             l_PROD[l] = nf_mantissa(l_PROD[l]);
         }
-    sums[0] = 0.0f;
-    sums[1] = 0.0f;
-    sums[2] = 0.0f;
-    sums[3] = 0.0f;
-    sums[4] = 0.0f;
-    *prod = 1.0f;
-    *e = 0;
-    for (l = 0; l < NF_LANES; ++l) {
-        sums[0] += l_S_x[l];
-        sums[1] += l_S_y[l];
-        sums[2] += l_T_xx[l];
-        sums[3] += l_T_xy[l];
-        sums[4] += l_T_yy[l];
-        *prod *= l_PROD[l]; /* each in [0.5, 1) */
-        *e += (int)l_E[l];
-        flag += l_flag[l] + (l_min[l] >= NF_TINY ? 0.0f : 1.0f);
+    /* The lanes folded in halves (lane l takes lane l + w): each step is one vector
+     * operation, not a chain of NF_LANES dependent ones (NF_LANES is a power of two);
+     * the order is fixed, the same on every target. */
+    for (w = NF_LANES / 2; w >= 1; w /= 2) {
+        for (l = 0; l < w; ++l) {
+            l_S_x[l] += l_S_x[l + w];
+            l_S_y[l] += l_S_y[l + w];
+            l_T_xx[l] += l_T_xx[l + w];
+            l_T_xy[l] += l_T_xy[l + w];
+            l_T_yy[l] += l_T_yy[l + w];
+            l_PROD[l] *= l_PROD[l + w]; /* each in [0.5, 1): no overflow, no underflow */
+            l_E[l] += l_E[l + w];
+            l_flag[l] += l_flag[l + w];
+            l_min[l] = l_min[l] < l_min[l + w] ? l_min[l] : l_min[l + w];
+        }
     }
+    sums[0] = l_S_x[0];
+    sums[1] = l_S_y[0];
+    sums[2] = l_T_xx[0];
+    sums[3] = l_T_xy[0];
+    sums[4] = l_T_yy[0];
+    *prod = l_PROD[0];
+    *e = (int)l_E[0];
+    flag = l_flag[0] + (l_min[0] >= NF_TINY ? 0.0f : 1.0f);
     return flag == 0.0f;
 }
 

@@ -33,9 +33,11 @@ FACTOR_NAMES = ("f", "f_x", "f_y", "f_xx", "f_xy", "f_yy")
 _TEMPLATE_DIR = "templates"
 
 #: The vectorised obstacle loop: independent partial sums per lane, as many lanes as a
-#: 16-byte vector holds (SSE2, NEON); the compiler turns the lane loop into vector code at
-#: -O2 without any pragma or flag. On a scalar FPU they are independent dependency chains.
+#: 32-byte vector holds (AVX2; two 16-byte SSE2 or NEON vectors); the compiler turns the
+#: lane loop into vector code at -O2 without any pragma or flag. On a scalar FPU they are
+#: independent dependency chains. Powers of two: the lanes are folded in halves.
 LANES = {"double": 4, "float": 8}
+assert all(n & (n - 1) == 0 for n in LANES.values())
 
 #: frexp by the bits of a positive normal number: integer types, exponent field position,
 #: mask and bias (x = m 2^e, m in [0.5, 1)), IEEE-754 binary64 and binary32.
