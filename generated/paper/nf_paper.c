@@ -5,7 +5,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.c.jinja sha256:65fecda7a1af6e57001fabfe2849d70803b1cc6f51ef51123a4597f805404ed9
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:ac7c60bf3bc59cd0bfb9a8035d1a4215d4512b58eafcb2c2b497c82907043dc8
+ *   derivation sha256:68b74be6bdf9353a1289e4219d968118cd1d648f7750df26ab141411a4b8d51b
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power
@@ -237,7 +237,7 @@ static NF_NOINLINE int nf_obstacle_lanes(const double *o_x, const double *o_y,
     double l_S_x[NF_LANES], l_S_y[NF_LANES], l_T_xx[NF_LANES], l_T_xy[NF_LANES], l_T_yy[NF_LANES], l_PROD[NF_LANES], l_min[NF_LANES], l_flag[NF_LANES];
     int64_t l_E[NF_LANES];
     double flag = 0.0;
-    int l, lg, lb, w;
+    int l, lg, lb;
     for (l = 0; l < NF_LANES; ++l) {
         l_S_x[l] = 0.0;
         l_S_y[l] = 0.0;
@@ -294,21 +294,30 @@ static NF_NOINLINE int nf_obstacle_lanes(const double *o_x, const double *o_y,
             l_PROD[l] = nf_mantissa(l_PROD[l]);
         }
     }
-    /* The lanes folded in halves (lane l takes lane l + w): each step is one vector
-     * operation, not a chain of NF_LANES dependent ones (NF_LANES is a power of two);
-     * the order is fixed, the same on every target. */
-    for (w = NF_LANES / 2; w >= 1; w /= 2) {
-        for (l = 0; l < w; ++l) {
-            l_S_x[l] += l_S_x[l + w];
-            l_S_y[l] += l_S_y[l + w];
-            l_T_xx[l] += l_T_xx[l + w];
-            l_T_xy[l] += l_T_xy[l + w];
-            l_T_yy[l] += l_T_yy[l + w];
-            l_PROD[l] *= l_PROD[l + w]; /* each in [0.5, 1): no overflow, no underflow */
-            l_E[l] += l_E[l + w];
-            l_flag[l] += l_flag[l + w];
-            l_min[l] = l_min[l] < l_min[l + w] ? l_min[l] : l_min[l + w];
-        }
+    /* The lanes folded in halves (lane l takes lane l + w, w = NF_LANES / 2, ..., 1):
+     * each step vector operations, not a chain of NF_LANES dependent ones; the order is
+     * fixed, the same on every target. */
+    for (l = 0; l < 2; ++l) {
+        l_S_x[l] += l_S_x[l + 2];
+        l_S_y[l] += l_S_y[l + 2];
+        l_T_xx[l] += l_T_xx[l + 2];
+        l_T_xy[l] += l_T_xy[l + 2];
+        l_T_yy[l] += l_T_yy[l + 2];
+        l_PROD[l] *= l_PROD[l + 2]; /* each in [0.5, 1): no overflow, no underflow */
+        l_E[l] += l_E[l + 2];
+        l_flag[l] += l_flag[l + 2];
+        l_min[l] = l_min[l] < l_min[l + 2] ? l_min[l] : l_min[l + 2];
+    }
+    for (l = 0; l < 1; ++l) {
+        l_S_x[l] += l_S_x[l + 1];
+        l_S_y[l] += l_S_y[l + 1];
+        l_T_xx[l] += l_T_xx[l + 1];
+        l_T_xy[l] += l_T_xy[l + 1];
+        l_T_yy[l] += l_T_yy[l + 1];
+        l_PROD[l] *= l_PROD[l + 1]; /* each in [0.5, 1): no overflow, no underflow */
+        l_E[l] += l_E[l + 1];
+        l_flag[l] += l_flag[l + 1];
+        l_min[l] = l_min[l] < l_min[l + 1] ? l_min[l] : l_min[l + 1];
     }
     sums[0] = l_S_x[0];
     sums[1] = l_S_y[0];

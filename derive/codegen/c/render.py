@@ -181,6 +181,8 @@ def render_c(
         "unpack": unpack,
         "fixed_gains": gains,
         "lanes": LANES[precision],
+        # The widths of the halving fold of the lanes (nf_lanes.c.jinja): 4, 2, 1 for 8.
+        "lane_folds": [LANES[precision] >> k for k in range(1, LANES[precision].bit_length())],
         "bits": BITS[precision],
         "code": printed["code"],
         "selected": printed["selected"],
