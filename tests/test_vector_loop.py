@@ -115,3 +115,42 @@ def test_the_packed_default_is_pack_of_the_default_and_both_entries_decide_alike
         assert code == lib.evaluate(q)[0], q  # OK, or the same error (3: inside)
         codes.add(code)
     assert {0, 3} <= codes  # (4 where a float world leaves its domain, docs/numerics.md)
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+@pytest.mark.parametrize("world_key", ["paper", "syn70"])
+def test_near_the_wall_alone_the_vector_pass_keeps_the_targets(world_key, precision) -> None:
+    """A pose 1e-12 ... 3e-2 m inside the workspace wall, away from every obstacle: the
+    vectorised pass keeps the wall as the nearest factor itself (nf.c.jinja) instead of
+    handing over to the exact pass; both entries meet the reference's targets there."""
+    import math
+    import random
+
+    world = WORLDS[world_key]
+    lib = NfLibrary(world, precision)
+    packed = PackedEval(lib)
+    real = np.float32 if precision == "float" else float
+    fworld = float32_world(world) if precision == "float" else world
+    (cx, cy), r0 = world.workspace.center, world.workspace.radius
+    rng = random.Random(7)
+    compared = 0
+    while compared < 25:
+        d, phi = 10 ** rng.uniform(-12, -1.5), rng.uniform(0, 2 * math.pi)
+        q = tuple(float(real(v)) for v in (cx + (r0 - d) * math.cos(phi),
+                                           cy + (r0 - d) * math.sin(phi),
+                                           rng.uniform(-math.pi, math.pi)))  # fmt: skip
+        clear = all(math.dist(q[:2], o.center) > 1.1 * o.rho for o in world.obstacles)
+        if not clear or free_space_violation(fworld, q):
+            continue  # near an obstacle too, or rounded out of the free space
+        ref = evaluate(fworld, q)
+        g = [float(v) for v in ref.grad]
+        for entry in (packed, lib):
+            code, out = entry.evaluate(q)
+            assert code == 0, q
+            if precision == "double":
+                assert _rel(out["grad"], g) <= 1e-9, q  # eq. (11)
+                h = [[float(v) for v in row] for row in ref.hessian]
+                assert _rel(out["hess"], h) <= 1e-7, q  # eq. (24)
+            elif np.linalg.norm(g) >= 1e-30:
+                assert _rel(out["grad"], g) <= 1e-4, q
+        compared += 1

@@ -3,9 +3,9 @@
  * World "paper", 4 obstacle(s), double precision.
  * Provenance
  *   nfgen 0.1.0, SymPy 1.14.0
- *   template nf.c.jinja sha256:65fecda7a1af6e57001fabfe2849d70803b1cc6f51ef51123a4597f805404ed9
+ *   template nf.c.jinja sha256:a6586ea892dc01a5386a5373ab2507a9e8ae616585d13ec486c953c444445f8c
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:68b74be6bdf9353a1289e4219d968118cd1d648f7750df26ab141411a4b8d51b
+ *   derivation sha256:125720442027e168d8105f250e194f37965c40ca86fc3aaec4c96b3ae988fc10
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power
@@ -381,23 +381,39 @@ static int nf_eval_core(const nf_paper_params *prm, const double *o_x,
             const double w_f_xx = -2.0;
             const double w_f_yy = -2.0;
             const double w_den = w0 + w1;
-            fast = w_f >= NF_NEAR * w_den;
-            {
-                const double f = w_f;
-                const double f_x = w_f_x;
-                const double f_y = w_f_y;
-                const double f_xx = w_f_xx;
-                const double f_yy = w_f_yy;
-                const double inv = 1.0/f;
-                const double g_x = f_x*inv;
-                const double g_y = f_y*inv;
-                S_x += g_x;
-                S_y += g_y;
-                T_xx += f_xx*inv - (g_x*g_x);
-                T_xy += -g_x*g_y;
-                T_yy += f_yy*inv - (g_y*g_y);
-                PROD *= f;
-                lost |= !(PROD >= NF_TINY);
+            if (w_f >= NF_NEAR * w_den) {
+                {
+                    const double f = w_f;
+                    const double f_x = w_f_x;
+                    const double f_y = w_f_y;
+                    const double f_xx = w_f_xx;
+                    const double f_yy = w_f_yy;
+                    const double inv = 1.0/f;
+                    const double g_x = f_x*inv;
+                    const double g_y = f_y*inv;
+                    S_x += g_x;
+                    S_y += g_y;
+                    T_xx += f_xx*inv - (g_x*g_x);
+                    T_xy += -g_x*g_y;
+                    T_yy += f_yy*inv - (g_y*g_y);
+                    PROD *= f;
+                    lost |= !(PROD >= NF_TINY);
+                }
+            } else if (w_f >= 0.0) {
+                /* Only the workspace is near (the lanes flagged no obstacle): the lane
+                 * sums are already pass 2's, the sums without the nearest factor, and the
+                 * workspace is that factor, recomputed exactly as pass 2 does. A wall in
+                 * the near band (wide in float: 2^-6) needs no exact pass over the obstacles. */
+                near = 1;
+                k_den = w_den;
+                k_f_x = w_f_x;
+                k_f_y = w_f_y;
+                k_f_xx = w_f_xx;
+                k_f_yy = w_f_yy;
+                k_f = -nf_circle(x, p_0x, y, p_0y, rho_0);
+                LK = k_f > 0.0 ? log(k_f) : 0.0;
+            } else {
+                fast = 0; /* outside or not finite: the exact pass says which */
             }
         }
         S_x += lsum[0];
@@ -516,7 +532,7 @@ static int nf_eval_core(const nf_paper_params *prm, const double *o_x,
         nf_zero(out);
         return NF_PAPER_ERR_OUTSIDE;
     }
-    if (near) {
+    if (near && !fast) {
         /* Pass 2 (near a boundary only): the sums without the nearest factor, whose
          * 1/f^2 terms would cancel; it is multiplied in exactly by the product rule. */
         S_x = 0.0;

@@ -8,7 +8,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.h.jinja sha256:5eebe9da0cd3ede5517c7881d181e653b776dda1ddf379575d380b495494e0ef
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:68b74be6bdf9353a1289e4219d968118cd1d648f7750df26ab141411a4b8d51b
+ *   derivation sha256:125720442027e168d8105f250e194f37965c40ca86fc3aaec4c96b3ae988fc10
  */
 #ifndef NF_PAPER_H
 #define NF_PAPER_H
