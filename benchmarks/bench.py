@@ -41,10 +41,15 @@ BACKENDS = (
     "nfgen_c_float",
     "nfgen_c_fixed",
     "nfgen_c_float_fixed",
+    "nfgen_c_portable",
+    "nfgen_c_float_portable",
     "casadi_c",
     "hand_c",
     "indep_c",
 )
+#: Compiled for the compiler's default target (SSE2 on x86-64) rather than the host's
+#: (runtime/build.py: host_isa): what a build without -march gets.
+PORTABLE = ("nfgen_c_portable", "nfgen_c_float_portable")
 #: World name (C prefix) of the fixed-gain build, so that it links beside the other.
 FIXED_NAME = "benchfix"
 #: The independent loop's gains are compile-time constants (indep_nf.c); the hand loop's
@@ -120,7 +125,34 @@ def _wrappers(world: World, casadi_sizes: tuple[int, int, int, int]) -> dict[str
     }
 
 
-def build(world: World) -> ctypes.CDLL:
+class BenchLibs:
+    """The bench's libraries as one: each symbol from the first that has it (the
+    portable build's wrappers have names of their own)."""
+
+    def __init__(self, *libs: ctypes.CDLL) -> None:
+        self._libs = libs
+
+    def __getattr__(self, name: str):
+        for lib in self._libs:
+            try:
+                return getattr(lib, name)
+            except AttributeError:
+                continue
+        raise AttributeError(name)
+
+
+def _portable(world: World) -> ctypes.CDLL:
+    """nfgen's double and float C for the compiler's default target (PORTABLE)."""
+    sources = emit_c(world, "double") | emit_c(world, "float")
+    for name, precision in zip(PORTABLE, ("double", "float"), strict=True):
+        sources[f"w_{name}.c"] = render(
+            "w_nfgen.c.jinja", names=CNames(world.name, precision), real=precision, name=name
+        )
+    sources["bench_loop.inc"] = _src("bench_loop.c")
+    return load(build_shared(sources, flags=BENCH_FLAGS, tag="bench-portable", march=""))
+
+
+def build(world: World) -> BenchLibs:
     from nfgen.benchmarks.casadi_baseline import baseline_function, generate_c
 
     fn = baseline_function(world)
@@ -137,7 +169,7 @@ def build(world: World) -> ctypes.CDLL:
     flags = (*BENCH_FLAGS, *gains, "-Wno-error", "-w")
     lib = load(build_shared(sources, flags=flags, tag="bench"))
     set_independent_world(lib, world)
-    return lib
+    return BenchLibs(lib, _portable(world))
 
 
 def set_independent_world(lib: ctypes.CDLL, world: World) -> None:
@@ -156,12 +188,12 @@ def _ptr(a: np.ndarray):
     return a.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
 
 
-def check_agreement(lib: ctypes.CDLL, world: World, poses: np.ndarray) -> dict:
+def check_agreement(lib: BenchLibs, world: World, poses: np.ndarray) -> dict:
     """Every backend against the 50-digit reference (nfgen.benchmarks.agreement)."""
     return agreement.check_agreement(lib, world, poses, BACKENDS)
 
 
-def time_backends(lib: ctypes.CDLL, poses: np.ndarray, passes: int = 31) -> dict[str, dict]:
+def time_backends(lib: BenchLibs, poses: np.ndarray, passes: int = 31) -> dict[str, dict]:
     flat = np.ascontiguousarray(poses, dtype=float).ravel()
     times = {b: np.zeros(passes) for b in BACKENDS}
     one = np.zeros(1)
@@ -332,6 +364,8 @@ def run(
                 "ratio_to_indep": timing["nfgen_c"]["median"] / timing["indep_c"]["median"],
                 "ratio_float_to_double": timing["nfgen_c_float"]["median"]
                 / timing["nfgen_c"]["median"],
+                "ratio_to_portable": timing["nfgen_c"]["median"]
+                / timing["nfgen_c_portable"]["median"],
                 **_regen_row(regen),
                 "lambdify_ns": lambdify_ns(world, pts),
                 "agreement": agree,

@@ -22,7 +22,9 @@ FLOAT_LEGEND = (
     "nfgen C: as above; float C: generated single precision; float / C: float time / "
     "double time (under one: float is faster). fixed C, fixed float: the same code "
     "generated with the world's gains as constants (nfgen generate --fixed-gains); "
-    "fixed float / C: that time / nfgen C's."
+    "fixed float / C: that time / nfgen C's. portable C, portable float: the same code "
+    "compiled for the compiler's default target (no -march: SSE2 on x86-64) instead of this "
+    "machine's (-march=native, or NFGEN_MARCH); C / portable: nfgen C time / portable C time."
 )
 COST_LEGEND = (
     "per obstacle: ns that one more obstacle adds to a step, the slope of a least-squares "

@@ -13,6 +13,8 @@ COST_ROWS = (
     ("nfgen_c_float", "float C"),
     ("nfgen_c_fixed", "fixed C"),
     ("nfgen_c_float_fixed", "fixed float"),
+    ("nfgen_c_portable", "portable C"),
+    ("nfgen_c_float_portable", "portable float"),
     ("indep_c", "indep C"),
     ("hand_c", "hand C"),
     ("casadi_c", "CasADi C"),
@@ -54,7 +56,10 @@ def bench_text(results: dict, passes: int, payload: dict, world: str = "") -> st
         "fixed C",
         "fixed float",
         "fixed float / C",
-        title="float beside double, and with fixed gains [ns]",
+        "portable C",
+        "portable float",
+        "C / portable",
+        title="float beside double, with fixed gains, for the default target [ns]",
     )
     for r in timed:
         t = r["timing"]
@@ -78,6 +83,9 @@ def bench_text(results: dict, passes: int, payload: dict, world: str = "") -> st
             _ns(t, "nfgen_c_fixed"),
             _ns(t, "nfgen_c_float_fixed"),
             f"{t['nfgen_c_float_fixed']['median'] / d:.3f}",
+            _ns(t, "nfgen_c_portable"),
+            _ns(t, "nfgen_c_float_portable"),
+            f"{d / t['nfgen_c_portable']['median']:.3f}",
         )
     model = payload.get("cost_model") or {}
     cost = table(
