@@ -1,7 +1,8 @@
 """The simulator: the unicycle (1) closed around the generated C controller, via ctypes.
 
-The whole run happens in C (``runtime/c/nf_sim.c``), which calls ``controller_step``
-exactly as the robot does; Python only allocates the log arrays and summarises them.
+The whole run happens in C (``runtime/c/nf_sim.c``), which calls the robot's controller
+through ``controller_step_packed`` (the same step with the vectorised obstacle loop;
+tests/test_controller_packed.py); Python only allocates the log arrays and summarises them.
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.c.jinja sha256:a6586ea892dc01a5386a5373ab2507a9e8ae616585d13ec486c953c444445f8c
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:125720442027e168d8105f250e194f37965c40ca86fc3aaec4c96b3ae988fc10
+ *   derivation sha256:9f22daa9941d95ea9cb1d31045ebafbba42bcae3df5dfd268e0c751fe985d5c6
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power

@@ -6,9 +6,9 @@
  *
  * Provenance
  *   nfgen 0.1.0, SymPy 1.14.0
- *   template nf.h.jinja sha256:5eebe9da0cd3ede5517c7881d181e653b776dda1ddf379575d380b495494e0ef
+ *   template nf.h.jinja sha256:e601e77ffa878d91f12f3a36f90047573ca25ddfaa844b7acba092b3fa78b66b
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:125720442027e168d8105f250e194f37965c40ca86fc3aaec4c96b3ae988fc10
+ *   derivation sha256:9f22daa9941d95ea9cb1d31045ebafbba42bcae3df5dfd268e0c751fe985d5c6
  */
 #ifndef NF_PAPER_H
 #define NF_PAPER_H
@@ -131,6 +131,7 @@ int nf_paper_params_check(const nf_paper_params *prm);
 typedef double nf_real;
 typedef nf_paper_params nf_params;
 typedef nf_paper_eval_out nf_eval_out;
+typedef nf_paper_packed nf_packed;
 #define NF_API(name) nf_paper_##name
 #define NF_N_OBSTACLES NF_PAPER_N_OBSTACLES
 #define NF_IS_FLOAT 0

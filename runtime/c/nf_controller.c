@@ -1,6 +1,7 @@
 /* nf_controller.c - see nf_controller.h. Hand-written C99, both precisions from this source. */
 #include <float.h>
 #include <math.h>
+#include <stddef.h>
 
 #include "nf_controller.h"
 
@@ -291,7 +292,9 @@ static nf_real nf_escape_reach(const nf_params *p, nf_real a1, nf_real b1)
     return (NF_FABS(a1) + NF_FABS(b1)) * (NF_C(6.283185307179586) / p->w);
 }
 
-int NF_API(controller_step)(nf_controller_state *state, const nf_params *params,
+/* One step (controller_step); packed: evaluate through eval_packed of packed (whose
+ * params are params), or NULL: through eval of params. */
+static int nf_step(nf_controller_state *state, const nf_params *params, const nf_packed *packed,
     const nf_controller_config *config, const nf_real pose[3], nf_real t, nf_controller_out *out)
 {
     nf_eval_out ev;
@@ -310,7 +313,7 @@ int NF_API(controller_step)(nf_controller_state *state, const nf_params *params,
         nf_fail(state, out, NF_ERR_TIME);
         return NF_ERR_TIME;
     }
-    code = nf_eval(params, pose, &ev);
+    code = packed ? NF_API(eval_packed)(packed, pose, &ev) : nf_eval(params, pose, &ev);
     if (code != NF_OK) {
         nf_fail(state, out, code);
         return code;
@@ -439,4 +442,16 @@ int NF_API(controller_step)(nf_controller_state *state, const nf_params *params,
     state->steps++;
     state->last_error = NF_OK;
     return NF_OK;
+}
+
+int NF_API(controller_step)(nf_controller_state *state, const nf_params *params,
+    const nf_controller_config *config, const nf_real pose[3], nf_real t, nf_controller_out *out)
+{
+    return nf_step(state, params, NULL, config, pose, t, out);
+}
+
+int NF_API(controller_step_packed)(nf_controller_state *state, const nf_packed *packed,
+    const nf_controller_config *config, const nf_real pose[3], nf_real t, nf_controller_out *out)
+{
+    return nf_step(state, &packed->params, packed, config, pose, t, out);
 }

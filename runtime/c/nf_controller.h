@@ -83,6 +83,13 @@ nf_controller_config NF_API(controller_default_config)(void);
 int NF_API(controller_step)(nf_controller_state *state, const nf_params *params,
     const nf_controller_config *config, const nf_real pose[3], nf_real t, nf_controller_out *out);
 
+/* The same step through eval_packed, the vectorised obstacle loop, of packed->params
+ * (make packed with NF_API(pack) after every change of the params): the faster on a host
+ * with vector units (the simulator uses it); on a scalar FPU (the robot) controller_step
+ * is as fast and needs no packed copy. The outputs agree to rounding. */
+int NF_API(controller_step_packed)(nf_controller_state *state, const nf_packed *packed,
+    const nf_controller_config *config, const nf_real pose[3], nf_real t, nf_controller_out *out);
+
 /* Eigen-decomposition of a symmetric 3x3 matrix (row-major) by cyclic Jacobi rotations:
  * eigenvalues ascending in w, unit eigenvectors as the columns of v (row-major). */
 void NF_API(sym3_eig)(const nf_real a[9], nf_real w[3], nf_real v[9]);
@@ -95,6 +102,7 @@ void NF_API(wheel_speeds)(nf_real v, nf_real omega, nf_real r, nf_real d, nf_rea
 #define nf_controller_init NF_API(controller_init)
 #define nf_controller_default_config NF_API(controller_default_config)
 #define nf_controller_step NF_API(controller_step)
+#define nf_controller_step_packed NF_API(controller_step_packed)
 #define nf_sym3_eig NF_API(sym3_eig)
 #define nf_wheel_speeds NF_API(wheel_speeds)
 

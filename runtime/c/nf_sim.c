@@ -113,6 +113,7 @@ int NF_API(simulate)(const nf_params *params, const nf_controller_config *config
     const nf_sim_config *sim, const double start[3], nf_sim_log *rec)
 {
     nf_controller_state state;
+    nf_packed packed; /* the vectorised obstacle loop (controller_step_packed) */
     unsigned long long rng = sim->seed;
     double q[3];
     long step;
@@ -122,6 +123,7 @@ int NF_API(simulate)(const nf_params *params, const nf_controller_config *config
         return NF_ERR_CONFIG;
     }
     NF_API(controller_init)(&state);
+    NF_API(pack)(params, &packed);
     for (k = 0; k < 3; ++k) q[k] = start[k];
     for (step = 0; step <= sim->n_control_steps; ++step) {
         const double t = (double)step * sim->control_period;
@@ -134,7 +136,7 @@ int NF_API(simulate)(const nf_params *params, const nf_controller_config *config
             if (sim->quantum > 0.0) m = sim->quantum * floor(m / sim->quantum + 0.5);
             meas[k] = (nf_real)m;
         }
-        code = NF_API(controller_step)(&state, params, config, meas, (nf_real)t, &out);
+        code = NF_API(controller_step_packed)(&state, &packed, config, meas, (nf_real)t, &out);
         if (code != NF_OK && first_error == NF_OK) first_error = code;
         NF_LOG(t, t);
         NF_LOG(x, q[0]);
