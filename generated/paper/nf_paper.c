@@ -3,9 +3,9 @@
  * World "paper", 4 obstacle(s), double precision.
  * Provenance
  *   nfgen 0.1.0, SymPy 1.14.0
- *   template nf.c.jinja sha256:a6586ea892dc01a5386a5373ab2507a9e8ae616585d13ec486c953c444445f8c
+ *   template nf.c.jinja sha256:f9ce94d7517a327640beb45f567a98da732e87e7646b3e4c7ad9750513893ba9
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:9f22daa9941d95ea9cb1d31045ebafbba42bcae3df5dfd268e0c751fe985d5c6
+ *   derivation sha256:1c107e409d61e0199a3744ea4145557356d55bf414b57e35e9b9a7020f866524
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power
@@ -520,10 +520,11 @@ static int nf_eval_core(const nf_paper_params *prm, const double *o_x,
             }
             lost |= !(PROD <= NF_HUGE);
             if (i1 < NF_PAPER_N_OBSTACLES) {
-                /* Before the next block: keep the product's exponent apart, PROD in [0.5, 1). */
-                int e;
-                PROD = frexp(PROD, &e);
-                E += e;
+                /* Before the next block: keep the product's exponent apart, PROD in [0.5, 1),
+                 * by its bits (frexp is a call: 21 instructions on the Cortex-M4F); a PROD
+                 * that is not normal has set lost above. */
+                E += (int)nf_exponent(PROD);
+                PROD = nf_mantissa(PROD);
             }
         }
 
@@ -612,10 +613,11 @@ static int nf_eval_core(const nf_paper_params *prm, const double *o_x,
             }
             lost |= !(PROD <= NF_HUGE);
             if (i1 < NF_PAPER_N_OBSTACLES) {
-                /* Before the next block: keep the product's exponent apart, PROD in [0.5, 1). */
-                int e;
-                PROD = frexp(PROD, &e);
-                E += e;
+                /* Before the next block: keep the product's exponent apart, PROD in [0.5, 1),
+                 * by its bits (frexp is a call: 21 instructions on the Cortex-M4F); a PROD
+                 * that is not normal has set lost above. */
+                E += (int)nf_exponent(PROD);
+                PROD = nf_mantissa(PROD);
             }
         }
 
