@@ -50,10 +50,12 @@ def compiler() -> str:
 def host_isa(cc: str, march: str | None = None) -> tuple[tuple[str, ...], str]:
     """The target flags for libraries built on this machine, and a key for the cache: the
     compiler's predefined macros under those flags (its instruction-set features), so that
-    a cache shared by different machines never hands one a library for another. No flag
-    where the compiler refuses the target."""
-    march = os.environ.get("NFGEN_MARCH", "native") if march is None else march
-    flags = (f"-march={march}",) if march else ()
+    a cache shared by different machines never hands one a library for another. Where
+    the compiler refuses -march=native, no flag; a target it refuses in NFGEN_MARCH is an
+    error."""
+    chosen = os.environ.get("NFGEN_MARCH") if march is None else march
+    target = "native" if chosen is None else chosen
+    flags = (f"-march={target}",) if target else ()
     proc = subprocess.run(
         [cc, *flags, "-dM", "-E", "-x", "c", os.devnull],
         capture_output=True,
@@ -61,6 +63,12 @@ def host_isa(cc: str, march: str | None = None) -> tuple[tuple[str, ...], str]:
         check=False,
     )
     if proc.returncode != 0 and flags:
+        if chosen is not None:
+            raise CompileError(
+                f"NFGEN_MARCH={chosen}",
+                f"{cc} refuses -march={chosen}",
+                "give a target the compiler knows (e.g. native, x86-64-v3), or unset it",
+            )
         return host_isa(cc, "")
     macros = "\n".join(sorted(proc.stdout.splitlines()))
     return flags, hashlib.sha256(macros.encode()).hexdigest()

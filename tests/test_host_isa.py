@@ -70,3 +70,10 @@ def test_native_build_gives_the_same_bits(world_key, precision) -> None:
         assert (a[:, 0] == 0).sum() >= len(poses) // 2  # mostly valid poses compared
         # The same bits: equal as numbers (no tolerance) and NaN nowhere.
         assert np.array_equal(a, b), np.argwhere(a != b)[:5]
+
+
+def test_a_target_the_compiler_refuses_is_an_error_naming_nfgen_march() -> None:
+    from nfgen.runtime.build import CompileError
+
+    with pytest.raises(CompileError, match="NFGEN_MARCH=no-such-cpu"):
+        host_isa(compiler(), "no-such-cpu")

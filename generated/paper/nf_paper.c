@@ -5,7 +5,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.c.jinja sha256:f9ce94d7517a327640beb45f567a98da732e87e7646b3e4c7ad9750513893ba9
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:1c107e409d61e0199a3744ea4145557356d55bf414b57e35e9b9a7020f866524
+ *   derivation sha256:41b2a7a7dd82a2954d3f1dba5f9e70eb4b7f21b2c049ca0d8599b6d9750228b4
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power
@@ -295,8 +295,8 @@ static NF_NOINLINE int nf_obstacle_lanes(const double *o_x, const double *o_y,
         }
     }
     /* The lanes folded in halves (lane l takes lane l + w, w = NF_LANES / 2, ..., 1):
-     * each step vector operations, not a chain of NF_LANES dependent ones; the order is
-     * fixed, the same on every target. */
+     * each step a few vector operations, not a chain of NF_LANES dependent ones; the
+     * order is fixed, the same on every target. */
     for (l = 0; l < 2; ++l) {
         l_S_x[l] += l_S_x[l + 2];
         l_S_y[l] += l_S_y[l + 2];

@@ -8,7 +8,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.h.jinja sha256:e601e77ffa878d91f12f3a36f90047573ca25ddfaa844b7acba092b3fa78b66b
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:1c107e409d61e0199a3744ea4145557356d55bf414b57e35e9b9a7020f866524
+ *   derivation sha256:41b2a7a7dd82a2954d3f1dba5f9e70eb4b7f21b2c049ca0d8599b6d9750228b4
  */
 #ifndef NF_PAPER_H
 #define NF_PAPER_H
