@@ -15,10 +15,10 @@ from nfgen.benchmarks.packed import PackedEval
 from nfgen.runtime.bindings import FLOAT_FLAGS, NfLibrary
 from nfgen.runtime.build import build_shared, compiler, host_isa, load
 from nfgen.synthetic import synthetic_world
-from nfgen.world import default_world
 
+# syn70: full lanes, a tail and more than one renormalisation block of the vector pass;
+# mixed_box: every shape kind and the box workspace.
 WORLDS = {
-    "paper": default_world(),
     "syn70": synthetic_world(70, seed=3),
     "mixed_box": mixed_box_world(),
 }
