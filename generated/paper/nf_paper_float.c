@@ -3,9 +3,9 @@
  * World "paper", 4 obstacle(s), float precision.
  * Provenance
  *   nfgen 0.1.0, SymPy 1.14.0
- *   template nf.c.jinja sha256:7be45c4fa411fc6fba496ae29556192668dbd4e570a4dd19acd109d28918e3bd
+ *   template nf.c.jinja sha256:f9ce94d7517a327640beb45f567a98da732e87e7646b3e4c7ad9750513893ba9
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:2a227cf864514d494e45351d22f21d18a71779f516f2f4664ca3259d135bb43c
+ *   derivation sha256:41b2a7a7dd82a2954d3f1dba5f9e70eb4b7f21b2c049ca0d8599b6d9750228b4
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power
@@ -196,19 +196,15 @@ static void nf_zero(nf_paper_float_eval_out *out)
 static int nf_all_finite(const nf_paper_float_eval_out *out)
 {
     /* x * 0 is 0 for finite x and NaN for Inf or NaN: one test for all outputs, no
-     * branches (and no false alarm from adding large finite values). */
-    float acc = out->V * 0.0f + out->grad_norm * 0.0f;
-    int k;
-    for (k = 0; k < 3; ++k) {
-        acc += out->grad[k] * 0.0f;
-    }
-    for (k = 0; k < 9; ++k) {
-        acc += out->hess[k] * 0.0f;
-    }
-    for (k = 0; k < 2; ++k) {
-        acc += out->u_new[k] * 0.0f + out->u_ref[k] * 0.0f;
-    }
-    return acc == 0.0f;
+     * branches (and no false alarm from adding large finite values); four independent
+     * sums, so that the test is not a chain of 17 dependent additions. */
+    const float z = 0.0f;
+    const float a = out->V * z + out->grad_norm * z + out->grad[0] * z + out->grad[1] * z;
+    const float b = out->grad[2] * z + out->hess[0] * z + out->hess[1] * z + out->hess[2] * z;
+    const float c = out->hess[4] * z + out->hess[5] * z + out->hess[8] * z + out->u_new[0] * z;
+    const float d = out->u_new[1] * z + out->u_ref[0] * z + out->u_ref[1] * z;
+    /* hess[3], [6], [7] are copies of [1], [2], [5]. */
+    return (a + b) + (c + d) == z;
 }
 
 /* O(1) parameter checks done on every call; NaN fails every comparison. */
@@ -338,23 +334,50 @@ static NF_NOINLINE int nf_obstacle_lanes(const float *o_x, const float *o_y,
             l_E[l] += nf_exponent(l_PROD[l]);
             l_PROD[l] = nf_mantissa(l_PROD[l]);
         }
-    sums[0] = 0.0f;
-    sums[1] = 0.0f;
-    sums[2] = 0.0f;
-    sums[3] = 0.0f;
-    sums[4] = 0.0f;
-    *prod = 1.0f;
-    *e = 0;
-    for (l = 0; l < NF_LANES; ++l) {
-        sums[0] += l_S_x[l];
-        sums[1] += l_S_y[l];
-        sums[2] += l_T_xx[l];
-        sums[3] += l_T_xy[l];
-        sums[4] += l_T_yy[l];
-        *prod *= l_PROD[l]; /* each in [0.5, 1) */
-        *e += (int)l_E[l];
-        flag += l_flag[l] + (l_min[l] >= NF_TINY ? 0.0f : 1.0f);
+    /* The lanes folded in halves (lane l takes lane l + w, w = NF_LANES / 2, ..., 1):
+     * each step a few vector operations, not a chain of NF_LANES dependent ones; the
+     * order is fixed, the same on every target. */
+    for (l = 0; l < 4; ++l) {
+        l_S_x[l] += l_S_x[l + 4];
+        l_S_y[l] += l_S_y[l + 4];
+        l_T_xx[l] += l_T_xx[l + 4];
+        l_T_xy[l] += l_T_xy[l + 4];
+        l_T_yy[l] += l_T_yy[l + 4];
+        l_PROD[l] *= l_PROD[l + 4]; /* each in [0.5, 1): no overflow, no underflow */
+        l_E[l] += l_E[l + 4];
+        l_flag[l] += l_flag[l + 4];
+        l_min[l] = l_min[l] < l_min[l + 4] ? l_min[l] : l_min[l + 4];
     }
+    for (l = 0; l < 2; ++l) {
+        l_S_x[l] += l_S_x[l + 2];
+        l_S_y[l] += l_S_y[l + 2];
+        l_T_xx[l] += l_T_xx[l + 2];
+        l_T_xy[l] += l_T_xy[l + 2];
+        l_T_yy[l] += l_T_yy[l + 2];
+        l_PROD[l] *= l_PROD[l + 2]; /* each in [0.5, 1): no overflow, no underflow */
+        l_E[l] += l_E[l + 2];
+        l_flag[l] += l_flag[l + 2];
+        l_min[l] = l_min[l] < l_min[l + 2] ? l_min[l] : l_min[l + 2];
+    }
+    for (l = 0; l < 1; ++l) {
+        l_S_x[l] += l_S_x[l + 1];
+        l_S_y[l] += l_S_y[l + 1];
+        l_T_xx[l] += l_T_xx[l + 1];
+        l_T_xy[l] += l_T_xy[l + 1];
+        l_T_yy[l] += l_T_yy[l + 1];
+        l_PROD[l] *= l_PROD[l + 1]; /* each in [0.5, 1): no overflow, no underflow */
+        l_E[l] += l_E[l + 1];
+        l_flag[l] += l_flag[l + 1];
+        l_min[l] = l_min[l] < l_min[l + 1] ? l_min[l] : l_min[l + 1];
+    }
+    sums[0] = l_S_x[0];
+    sums[1] = l_S_y[0];
+    sums[2] = l_T_xx[0];
+    sums[3] = l_T_xy[0];
+    sums[4] = l_T_yy[0];
+    *prod = l_PROD[0];
+    *e = (int)l_E[0];
+    flag = l_flag[0] + (l_min[0] >= NF_TINY ? 0.0f : 1.0f);
     return flag == 0.0f;
 }
 
@@ -411,23 +434,39 @@ static int nf_eval_core(const nf_paper_float_params *prm, const float *o_x,
             const float w_f_xx = -2.0f;
             const float w_f_yy = -2.0f;
             const float w_den = w0 + w1;
-            fast = w_f >= NF_NEAR * w_den;
-            {
-                const float f = w_f;
-                const float f_x = w_f_x;
-                const float f_y = w_f_y;
-                const float f_xx = w_f_xx;
-                const float f_yy = w_f_yy;
-                const float inv = 1.0f/f;
-                const float g_x = f_x*inv;
-                const float g_y = f_y*inv;
-                NF_KAHAN(S_x, cS_x, g_x);
-                NF_KAHAN(S_y, cS_y, g_y);
-                T_xx += f_xx*inv - (g_x*g_x);
-                T_xy += -g_x*g_y;
-                T_yy += f_yy*inv - (g_y*g_y);
-                PROD *= f;
-                lost |= !(PROD >= NF_TINY);
+            if (w_f >= NF_NEAR * w_den) {
+                {
+                    const float f = w_f;
+                    const float f_x = w_f_x;
+                    const float f_y = w_f_y;
+                    const float f_xx = w_f_xx;
+                    const float f_yy = w_f_yy;
+                    const float inv = 1.0f/f;
+                    const float g_x = f_x*inv;
+                    const float g_y = f_y*inv;
+                    NF_KAHAN(S_x, cS_x, g_x);
+                    NF_KAHAN(S_y, cS_y, g_y);
+                    T_xx += f_xx*inv - (g_x*g_x);
+                    T_xy += -g_x*g_y;
+                    T_yy += f_yy*inv - (g_y*g_y);
+                    PROD *= f;
+                    lost |= !(PROD >= NF_TINY);
+                }
+            } else if (w_f >= 0.0f) {
+                /* Only the workspace is near (the lanes flagged no obstacle): the lane
+                 * sums are already pass 2's, the sums without the nearest factor, and the
+                 * workspace is that factor, recomputed exactly as pass 2 does. A wall in
+                 * the near band (wide in float: 2^-6) needs no exact pass over the obstacles. */
+                near = 1;
+                k_den = w_den;
+                k_f_x = w_f_x;
+                k_f_y = w_f_y;
+                k_f_xx = w_f_xx;
+                k_f_yy = w_f_yy;
+                k_f = -nf_circle(x, p_0x, y, p_0y, rho_0);
+                LK = k_f > 0.0f ? logf(k_f) : 0.0f;
+            } else {
+                fast = 0; /* outside or not finite: the exact pass says which */
             }
         }
         S_x += lsum[0];
@@ -536,10 +575,11 @@ static int nf_eval_core(const nf_paper_float_params *prm, const float *o_x,
             }
             lost |= !(PROD <= NF_HUGE);
             if (i1 < NF_PAPER_FLOAT_N_OBSTACLES) {
-                /* Before the next block: keep the product's exponent apart, PROD in [0.5, 1). */
-                int e;
-                PROD = frexpf(PROD, &e);
-                E += e;
+                /* Before the next block: keep the product's exponent apart, PROD in [0.5, 1),
+                 * by its bits (frexp is a call: 21 instructions on the Cortex-M4F); a PROD
+                 * that is not normal has set lost above. */
+                E += (int)nf_exponent(PROD);
+                PROD = nf_mantissa(PROD);
             }
         }
 
@@ -548,7 +588,7 @@ static int nf_eval_core(const nf_paper_float_params *prm, const float *o_x,
         nf_zero(out);
         return NF_PAPER_FLOAT_ERR_OUTSIDE;
     }
-    if (near) {
+    if (near && !fast) {
         /* Pass 2 (near a boundary only): the sums without the nearest factor, whose
          * 1/f^2 terms would cancel; it is multiplied in exactly by the product rule. */
         S_x = 0.0f;
@@ -630,10 +670,11 @@ static int nf_eval_core(const nf_paper_float_params *prm, const float *o_x,
             }
             lost |= !(PROD <= NF_HUGE);
             if (i1 < NF_PAPER_FLOAT_N_OBSTACLES) {
-                /* Before the next block: keep the product's exponent apart, PROD in [0.5, 1). */
-                int e;
-                PROD = frexpf(PROD, &e);
-                E += e;
+                /* Before the next block: keep the product's exponent apart, PROD in [0.5, 1),
+                 * by its bits (frexp is a call: 21 instructions on the Cortex-M4F); a PROD
+                 * that is not normal has set lost above. */
+                E += (int)nf_exponent(PROD);
+                PROD = nf_mantissa(PROD);
             }
         }
 
