@@ -84,8 +84,13 @@ def monomials(degree: int) -> tuple[tuple[int, int], ...]:
     return tuple((i, k - i) for k in range(degree + 1) for i in range(k, -1, -1))
 
 
-def polynomial_function(coefficients: tuple[sp.Expr, ...], degree: int) -> sp.Expr:
-    """beta_i of a polynomial obstacle: sum c_ij x^i y^j in absolute coordinates."""
+def polynomial_function(
+    coefficients: tuple[sp.Expr, ...], degree: int, variables: tuple[sp.Expr, sp.Expr] = (x, y)
+) -> sp.Expr:
+    """beta_i of a polynomial obstacle: sum c_ij x^i y^j in absolute coordinates (the
+    world's definition); with ``variables`` = (e_x, e_y) the same sum in other variables
+    (generated code's centred form, nfgen.derive.stable_shapes)."""
+    u, v = variables
     return sp.Add(
-        *(c * x**i * y**j for c, (i, j) in zip(coefficients, monomials(degree), strict=True))
+        *(c * u**i * v**j for c, (i, j) in zip(coefficients, monomials(degree), strict=True))
     )

@@ -16,8 +16,12 @@ and the head are shared. The derivatives are SymPy's, taken from :mod:`nf`:
   V = 0 is taken: t is C^1 there but not C^2 for p >= 2 (t_uu = 2 along the u axis,
   p 2^(1/p) along the diagonal); the value returned is the limit along the u axis.
   den = a b (t + 1).
-- polynomial of degree D: sum c_ij x^i y^j (absolute x, y); den = sum |c_ij x^i y^j|,
-  the denominator of its condition number. Powers of x, y are locals (products).
+- polynomial of degree D: sum c'_ij e_x^i e_y^j in the offsets e = r - centre from the
+  obstacle's ``center``, c'_ij the world's polynomial re-expanded exactly about it and
+  rounded once (``Polynomial.centred``): in absolute x, y a polynomial far from the origin
+  cancels large terms (a disc of degree 12 about (1.5, 1): 3.25^6 against a depth of
+  0.4^12), in e it does not. den = sum |c'_ij e_x^i e_y^j|, the denominator of its
+  condition number. Powers of e_x, e_y are locals (products).
 """
 
 from __future__ import annotations
@@ -31,8 +35,8 @@ from nfgen.derive.stable import FACTOR_NAMES, Block, _factor_derivatives, _local
 from nfgen.derive.symbols import (
     SHAPE,
     WORKSPACE_BOX,
-    coefficient_symbols,
     key_degree,
+    polynomial_parameters,
     x,
     y,
 )
@@ -121,23 +125,27 @@ def box_block(p: int, role: str = "obstacle") -> Block:
 
 
 def polynomial_block(degree: int) -> Block:
-    coef = coefficient_symbols(0, degree)
-    f = nf.polynomial_function(coef, degree)
-    vals = _factor_derivatives(f, x, y)
+    """sum c'_ij e_x^i e_y^j, e = r - centre: the parameters are the centre and the
+    centred coefficients (symbols.polynomial_parameters), so that the powers are of the
+    small offsets near the obstacle (module docstring)."""
+    cx, cy, *coef = polynomial_parameters(degree)
+    ex, ey = _local("e_x"), _local("e_y")
+    f = nf.polynomial_function(tuple(coef), degree, (ex, ey))
+    vals = _factor_derivatives(f, ex, ey)
     den = sp.Add(
-        *(sp.Abs(c * x**i * y**j) for c, (i, j) in zip(coef, nf.monomials(degree), strict=True))
+        *(sp.Abs(c * ex**i * ey**j) for c, (i, j) in zip(coef, nf.monomials(degree), strict=True))
     )
-    xs = {k: _local(f"x{k}") for k in range(2, degree + 1)}
-    ys = {k: _local(f"y{k}") for k in range(2, degree + 1)}
-    locs = []
+    xs = {k: _local(f"e_x{k}") for k in range(2, degree + 1)}
+    ys = {k: _local(f"e_y{k}") for k in range(2, degree + 1)}
+    locs = [(ex, x - cx), (ey, y - cy)]
     for k in range(2, degree + 1):
-        locs.append((xs[k], (xs.get(k - 1, x)) * x))
-        locs.append((ys[k], (ys.get(k - 1, y)) * y))
+        locs.append((xs[k], (xs.get(k - 1, ex)) * ex))
+        locs.append((ys[k], (ys.get(k - 1, ey)) * ey))
 
     def powers(e: sp.Expr) -> sp.Expr:
         return e.replace(
-            lambda t: t.is_Pow and t.base in (x, y) and t.exp.is_Integer and t.exp > 1,
-            lambda t: (xs if t.base == x else ys)[int(t.exp)],
+            lambda t: t.is_Pow and t.base in (ex, ey) and t.exp.is_Integer and t.exp > 1,
+            lambda t: (xs if t.base == ex else ys)[int(t.exp)],
         )
 
     outs = (*zip(FACTOR_NAMES, vals, strict=True), ("den", den))

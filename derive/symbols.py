@@ -114,6 +114,27 @@ def shape_values(shape, degree: int | None = None) -> tuple[float, ...]:
     return (*shape.center, *shape.rotation, *shape.axes)
 
 
+def polynomial_parameters(degree: int) -> tuple[sp.Symbol, ...]:
+    """The runtime parameters of a generic polynomial obstacle of ``degree`` in generated
+    code: its centre (q_x, q_y) and the centred coefficients c'_ij of d_x^i d_y^j,
+    d = r - centre, in :func:`nf.monomials` order (:func:`runtime_values`)."""
+    return (qx, qy, *coefficient_symbols(0, degree))
+
+
+def runtime_values(shape, degree: int | None = None) -> tuple[float, ...]:
+    """The numbers generated code (C, CasADi) holds for an obstacle or workspace: those of
+    :func:`shape_values`, but a polynomial as its centre and centred coefficients
+    (``Polynomial.centred``, zero-padded to ``degree``), not the absolute ones."""
+    if shape.kind != "polynomial":
+        return shape_values(shape)
+    from nfgen.derive.nf import monomials
+
+    coef = {(i, j): 0.0 for i, j in monomials(degree or shape.degree)}
+    for i, j, c in shape.centred:
+        coef[(i, j)] += c
+    return (*shape.center, *coef.values())
+
+
 def obstacle_symbols(i: int) -> tuple[sp.Symbol, sp.Symbol, sp.Symbol]:
     """Centre and inflated radius of obstacle ``i`` (1-based, as in the paper)."""
     return (

@@ -204,9 +204,10 @@ static inline void fz_rescale(nf_params *p, nf_real s)
         for (k = 0; k < 3; ++k) p->obstacle[i][k] *= s;
     }
 #ifdef NF_SHAPE_FIELDS
-    /* Shapes: centres and half-axes are lengths (a rotation is not); a polynomial of
-     * degree D scales its coefficient c_ij by s^-(i + j) up to a constant: left as is,
-     * so a rescaled shaped world is a different (usually invalid) world, also a test. */
+    /* Shapes: centres and half-axes are lengths (a rotation is not); a polynomial's row
+     * (kind 1: its centre, then its coefficients c'_ij of d_x^i d_y^j about it) would
+     * scale its centre by s and c'_ij by s^-(i + j) up to a constant: left as is, so a
+     * rescaled shaped world is a different (usually invalid) world, also a test. */
 #define FZ_SHAPE_SCALE(field, rows, width, kind) \
     for (i = 0; i < (rows); ++i) { \
         nf_real *r_ = (nf_real *)p->field + i * (width); \

@@ -25,8 +25,9 @@ circumscribed disc (:func:`_log_factor_max`); rules 2 and 3 use a size per obsta
 smallest half-axis of an ellipse or box, the bound of a polynomial, the smallest half-size
 of a box workspace) and gaps between bounding circles: approximate for shapes other than
 circles (an estimate of the same form, not a proof), as the warnings are advice, not a
-refusal. Polynomials add rule 4: in float, a polynomial whose terms are much larger than
-its value near the obstacle loses the accuracy target (:func:`_poly_condition`).
+refusal. Polynomials add rule 4, an accuracy rule, not a range one: a polynomial whose
+condition number about its centre (:func:`poly_condition`) exceeds POLY_CONDITION_MAX of a
+precision loses that precision's accuracy target.
 
 The constants repeat those of :mod:`nfgen.derive.codegen.precision` (this module is in the
 model layer and may not import the code generator); a test checks that they agree.
@@ -102,14 +103,40 @@ def log_beta_goal(world: World) -> float:
     return out
 
 
-def _poly_condition(o: Polynomial, world: World) -> float:
-    """sum |c_ij x^i y^j| / |beta| at the obstacle's centre, on the scale of its bounding
-    disc: how much larger the terms are than the function near the obstacle."""
-    (cx, cy), r = bounding_circle(o)
-    mx, my = abs(cx) + r, abs(cy) + r
-    terms = sum(abs(c) * mx**i * my**j for i, j, c in o.terms)
-    depth = abs(float(obstacle_beta(o, cx, cy)))
-    return terms / depth if depth > 0 else math.inf
+#: Unit roundoff and grad V accuracy target per precision (docs/numerics.md).
+UNIT_ROUNDOFF = {"double": 2.0**-53, "float": _FLOAT_EPS}
+GRAD_TARGET = {"double": 1.0e-9, "float": _FLOAT_TARGET}
+#: The domain of a polynomial obstacle (docs/numerics.md, "The domain of a polynomial"):
+#: poly_condition(o) <= POLY_CONDITION_MAX[precision] = target / u, about 1.7e3 for float
+#: and 9.0e6 for double. The one rule; World.warnings applies it.
+POLY_CONDITION_MAX = {p: GRAD_TARGET[p] / UNIT_ROUNDOFF[p] for p in ("double", "float")}
+#: Points of the ring at 2 * bound on which poly_condition is taken.
+POLY_RING_POINTS = 64
+
+
+def poly_condition(o: Polynomial) -> float:
+    """The condition number of a polynomial obstacle as generated code evaluates it:
+    max of sum |c'_ij d_x^i d_y^j| / |beta| (c' = ``o.centred``, d = r - center) at the
+    centre and at POLY_RING_POINTS points of the circle of radius 2 * ``o.bound`` about it
+    (outside the region, which the disc of radius ``bound`` holds). It is the factor by
+    which rounding the coefficients (and the sums) to a precision perturbs beta relative
+    to its size at the obstacle's scale; every shape's ratio also grows like 1/distance
+    in a boundary layer, where the nearest factor is re-evaluated in double-words."""
+    import numpy as np
+
+    phi = np.linspace(0.0, 2.0 * np.pi, POLY_RING_POINTS, endpoint=False)
+    r = 2.0 * o.bound
+    dx = np.concatenate(([0.0], r * np.cos(phi)))
+    dy = np.concatenate(([0.0], r * np.sin(phi)))
+    den = np.zeros_like(dx)
+    val = np.zeros_like(dx)
+    for i, j, c in o.centred:
+        t = c * dx**i * dy**j
+        den += np.abs(t)
+        val += t
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(val != 0.0, den / np.abs(val), np.inf)
+    return float(np.max(ratio))
 
 
 def min_gap(world: World) -> float:
@@ -165,21 +192,25 @@ def domain_warnings(world: World) -> tuple[str, ...]:
             "cannot resolve it; choose a larger beta_scale (docs/numerics.md, float domain)"
         )
     conds = {
-        i: _poly_condition(o, world)
+        i: poly_condition(o)
         for i, o in enumerate(world.obstacles, start=1)
         if isinstance(o, Polynomial)
     }
-    bad = [i for i, cond in conds.items() if cond * _FLOAT_EPS > _FLOAT_TARGET]
-    if bad:
+    for prec in ("float", "double"):
+        bad = [i for i, cond in conds.items() if cond > POLY_CONDITION_MAX[prec]]
+        if not bad:
+            continue
         which = ", ".join(f"#{i}" for i in bad[:5]) + (
             f" and {len(bad) - 5} more" if len(bad) > 5 else ""
         )
         worst = max(conds[i] for i in bad)
         out.append(
-            f"float code: polynomial obstacle {which} has terms up to {worst:.3g} times "
-            "larger than its value near the obstacle; its rounding in float exceeds the "
-            "1e-4 accuracy target of grad V (use double, or write beta about a centre "
-            "nearer the origin with smaller coefficients; docs/numerics.md)"
+            f"{prec} code: polynomial obstacle {which} has condition number {worst:.3g} "
+            f"about its center, above {POLY_CONDITION_MAX[prec]:.3g} = target / unit "
+            f"roundoff: rounding its coefficients to {prec} alone can exceed the "
+            f"{GRAD_TARGET[prec]:g} accuracy target of grad V near it (write beta with less "
+            "cancellation between its terms, or use double; docs/numerics.md, the domain "
+            "of a polynomial)"
         )
     for prec in ("float", "double"):
         tiny, b, s = TINY[prec], RENORM_BLOCK[prec], NEAR_SHIFT[prec]

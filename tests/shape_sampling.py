@@ -103,6 +103,23 @@ def f32(v: float) -> float:
     return float(np.float32(v))
 
 
+def f32_polynomial(o: Polynomial) -> Polynomial:
+    """The polynomial the float build evaluates: its centre and centred coefficients
+    (``o.centred``, as the params hold them) rounded to float32, written back in absolute
+    x, y exactly (rationals) and rounded to double (the reference's form)."""
+    from nfgen.world.polynomial import shifted_terms
+
+    centre = pair_f32(o.center)
+    centred = tuple((i, j, f32(c)) for i, j, c in o.centred)
+    exact = shifted_terms(centred, (-centre[0], -centre[1]))
+    terms = tuple((i, j, float(c)) for (i, j), c in sorted(exact.items()) if float(c) != 0.0)
+    return replace(o, center=centre, terms=terms)
+
+
+def pair_f32(p) -> tuple[float, float]:
+    return (f32(p[0]), f32(p[1]))
+
+
 def float32_world(world):
     """The world as the float build holds it: every canonical number rounded to float32
     (centres, cos and sin, half-axes, coefficients), so that the reference defines the
@@ -115,7 +132,7 @@ def float32_world(world):
         if isinstance(o, Obstacle):
             return replace(o, center=pair(o.center), radius=f32(o.rho), margin=0.0)
         if isinstance(o, Polynomial):
-            return replace(o, terms=tuple((i, j, f32(c)) for i, j, c in o.terms))
+            return f32_polynomial(o)
         cls = _F32Box if isinstance(o, Box) else _F32Ellipse
         kw = {"exponent": o.exponent} if isinstance(o, Box) else {}
         return cls(

@@ -212,12 +212,15 @@ def test_reference_factors_equal_the_model_layer_betas() -> None:
         assert np.allclose(got, want, rtol=1e-12, atol=1e-14)
 
 
-@pytest.mark.parametrize(("k", "precision", "target"), [(6, "double", 1e-9), (3, "float", 1e-4)])
+@pytest.mark.parametrize(
+    ("k", "precision", "target"), [(6, "double", 1e-9), (3, "float", 1e-4), (6, "float", 1e-4)]
+)
 def test_ill_conditioned_polynomials_keep_the_targets(k, precision, target) -> None:
-    """A disc as a polynomial of degree 2k in absolute coordinates: the plain sums lose
-    log2(sum |c_ij x^i y^j| / |beta|) bits (double grad V 1.2e-6 at degree 12, float 5.5e-4
-    at degree 6, measured); the double-word re-evaluation (nf_poly_dw) restores the
-    targets. Degree 12 in float stays outside them (docs/numerics.md, float domain)."""
+    """A disc written as a polynomial of degree 2k in absolute coordinates about (1.5, 1):
+    evaluated as written, the sums lose log2(sum |c_ij x^i y^j| / |beta|) bits (float grad
+    V 3.0e-4 at degree 12 even with the double-word re-evaluation nf_poly_dw). Generated
+    code evaluates it in the offsets from its centre (Polynomial.centred), where it is well
+    conditioned: every target is met, degree 12 in float included (docs/numerics.md)."""
     world = polynomial_world(k)
     lib = NfLibrary(world, precision)
     ref_world = float32_world(world) if precision == "float" else world

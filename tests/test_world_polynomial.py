@@ -164,3 +164,94 @@ def test_any_text_gives_terms_or_a_polynomial_error(text: str) -> None:
         assert 1 <= exc.position <= max(1, len(text) + 1), (text, exc.position)
     else:
         assert out and all(isinstance(c, float) and c == c for _, _, c in out)
+
+
+# -- the centred coefficients generated code holds (issue #11, docs/numerics.md) ------------
+
+
+@pytest.mark.parametrize(
+    ("text", "center"),
+    [
+        ("((x - 1.5)**2 + (y - 1)**2)**6 - 0.5**12", (1.5, 1.0)),  # dyadic: terms exact
+        ("x**5*y - 3*x**2*y**3 + 0.25*y**4 + 2*x - 7", (0.375, -1.25)),
+        ("((x + 1.5)**2 + 2*(y - 1.5)**2 + 0.3*(x + 1.5)*(y - 1.5))**6 - 0.001", (-1.5, 1.5)),
+        ("(x - 0.3)**4 + (y + 0.7)**2 - 0.01", (0.3, -0.7)),  # a centre that is no decimal
+    ],
+)
+def test_centred_coefficients_are_the_polynomial_exactly_rounded_once(text, center) -> None:
+    """sum c'_ij d^i d^j with the exact centred coefficients is the model's polynomial
+    sum c_ij x^i y^j exactly (rationals, at random points), the user's text itself where
+    its coefficients are doubles, and each stored c'_ij is the double nearest the exact
+    one (one rounding)."""
+    import random
+
+    from nfgen.world.model import Polynomial
+    from nfgen.world.polynomial import centred_terms, shifted_terms
+
+    user = parse_polynomial(text)
+    model = polynomial_terms(text)
+    o = Polynomial(center=center, beta=text, terms=model)
+    exact = shifted_terms(model, center)
+    stored = {(i, j): c for i, j, c in o.centred}
+    assert o.centred == centred_terms(model, center)
+    assert set(stored) == {k for k, v in exact.items() if float(v) != 0.0}
+    for key, c in stored.items():
+        assert c == float(exact[key])  # Fraction -> float: correctly rounded
+    dyadic = all(Fraction(c) == user[(i, j)] for i, j, c in model) and len(model) == len(user)
+    assert dyadic == (text.startswith("((x - 1.5)") or text.startswith("x**5"))
+    rng = random.Random(11)
+    cx, cy = Fraction(center[0]), Fraction(center[1])
+    for _ in range(25):
+        x_ = Fraction(rng.uniform(-4, 4)) + Fraction(rng.randint(-9, 9), 7)
+        y_ = Fraction(rng.uniform(-4, 4)) - Fraction(rng.randint(-9, 9), 13)
+        absolute = sum(Fraction(c) * x_**i * y_**j for i, j, c in model)
+        centred = sum(v * (x_ - cx) ** i * (y_ - cy) ** j for (i, j), v in exact.items())
+        assert centred == absolute
+        if dyadic:
+            assert centred == sum(v * x_**i * y_**j for (i, j), v in user.items())
+
+
+def test_centred_coefficients_beyond_the_double_range_are_refused() -> None:
+    from nfgen.world.polynomial import centred_terms
+
+    with pytest.raises(PolynomialError, match="about the center exceeds the double range"):
+        centred_terms(((12, 0, 1e300),), (1e4, 0.0))
+
+
+def _world_with_polynomial(beta: str, center: tuple[float, float]):
+    from pathlib import Path
+
+    from nfgen.world import parse_world
+
+    text = (Path(__file__).parent / "data" / "mixed.toml").read_text()
+    head, rest = text.split('beta = "', 1)
+    text = head.replace("center = [-1.5, 1.5]", f"center = [{center[0]}, {center[1]}]")
+    text += f'beta = "{beta}"' + rest.split('"', 1)[1]
+    return parse_world(text.encode(), "w.toml", "w")
+
+
+def test_the_domain_of_a_polynomial_is_one_rule() -> None:
+    """World.warnings applies POLY_CONDITION_MAX to poly_condition (the centred form): a
+    degree-12 disc far from the origin is inside it (it was warned about in absolute
+    coordinates), a thin rotated ellipse whose centred terms cancel 1e4-fold is outside
+    the float domain only; docs/numerics.md states the same limits."""
+    from pathlib import Path
+
+    from nfgen.float_domain import POLY_CONDITION_MAX, poly_condition
+
+    disc = _world_with_polynomial("((x + 1.5)**2 + (y - 1.5)**2)**6 - 0.4**12", (-1.5, 1.5))
+    assert poly_condition(disc.obstacles[3]) < 2
+    assert not [w for w in disc.warnings if "polynomial" in w]
+    thin = _world_with_polynomial(
+        "10001*(x + 1.5)**2 - 19998*(x + 1.5)*(y - 1.5) + 10001*(y - 1.5)**2 - 0.01", (-1.5, 1.5)
+    )
+    cond = poly_condition(thin.obstacles[3])
+    assert POLY_CONDITION_MAX["float"] < cond < POLY_CONDITION_MAX["double"]
+    got = [w for w in thin.warnings if "polynomial" in w]
+    assert len(got) == 1 and got[0].startswith("float code: polynomial obstacle #4")
+    docs = Path(__file__).parents[1] / "docs"
+    numerics = (docs / "numerics.md").read_text()
+    assert f"≈ {POLY_CONDITION_MAX['float']:.0f} (float)" in numerics
+    assert f"≈ {POLY_CONDITION_MAX['double'] / 1e6:.1f}·10⁶ (double)" in numerics
+    assert "3·10⁹" not in numerics  # the former second rule
+    assert "1700" not in (docs / "world-format.md").read_text()  # stated once, in numerics

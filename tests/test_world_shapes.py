@@ -207,17 +207,25 @@ def test_float_domain_warnings_on_shapes() -> None:
     assert parse(MIXED).warnings == () and parse(MIXED_BOX).warnings == ()
 
     # The same small ellipse as a polynomial near the origin and 900 m away: in absolute
-    # coordinates the terms grow like 900^2 while beta stays ~0.25 near the obstacle, so
-    # float rounding of the terms (2^-24 * 3e6 ~ 0.2) swamps beta: a warning names it.
+    # coordinates the terms grow like 900^2 while beta stays ~0.25 near the obstacle (float
+    # rounding of the terms, 2^-24 * 3e6 ~ 0.2, would swamp beta), but generated code holds
+    # it re-expanded about its centre (Polynomial.centred): the same coefficients as at
+    # 1 m, inside the domain of docs/numerics.md, no warning. A polynomial whose terms
+    # cancel about its centre is warned about (tests/test_world_polynomial.py).
+    from nfgen.float_domain import poly_condition
+
     def world(cx: float) -> str:
         text = f"(x - {cx!r})**2 + 4*y**2 - 0.25"
         p = Polynomial(center=(cx, 0.0), beta=text, terms=())
         ws = Workspace(center=(cx, 0.0), radius=5.0)
         return shapes_world_toml([p], workspace=ws, goal=(cx + 2.0, 0.0, 0.0))
 
-    assert parse(world(1.0)).warnings == ()
-    far = parse(world(900.0)).warnings
-    assert len(far) == 1 and "polynomial obstacle #1" in far[0] and far[0].startswith("float")
+    near, far = parse(world(1.0)), parse(world(900.0))
+    assert near.warnings == () and far.warnings == ()
+    assert far.obstacles[0].centred == near.obstacles[0].centred
+    assert max(abs(c) for _, _, c in far.obstacles[0].terms) > 8e5  # absolute: 900^2
+    assert abs(poly_condition(far.obstacles[0]) - poly_condition(near.obstacles[0])) < 1e-3
+    assert poly_condition(far.obstacles[0]) < 2  # its bound is the validation's: ~equal
 
 
 def test_random_shaped_worlds_parse_or_give_a_world_error() -> None:

@@ -106,7 +106,7 @@ class Group:
     def width(self) -> int:
         if self.key.startswith("polynomial"):
             d = int(self.key[len("polynomial") :])
-            return (d + 1) * (d + 2) // 2
+            return 2 + (d + 1) * (d + 2) // 2  # the centre, then the coefficients
         return 6
 
     @property
@@ -154,8 +154,11 @@ def param_fields(world: World) -> tuple[Field, ...]:
         )
     for g in groups(world):
         if g.key.startswith("polynomial"):
-            doc = "per polynomial: coefficients c_ij of x^i y^j, by degree then i descending"
-            unit = "-"
+            doc = (
+                "per polynomial: centre x, y, then the coefficients c'_ij of d_x^i d_y^j, "
+                "d = r - centre, by degree then i descending"
+            )
+            unit = "m, m, -"
         else:
             doc = f"per {g.key}: centre x, y, cos, sin of the angle, half-axes a, b + margin"
             unit = "m, m, 1, 1, m, m"
@@ -184,8 +187,8 @@ def param_values(world: World) -> dict[str, list | float]:
     if world.workspace.kind == "box":
         values["workspace_box"] = [*world.workspace.rotation, *world.workspace.axes]
     for g in groups(world):
-        from nfgen.derive.symbols import shape_values
+        from nfgen.derive.symbols import runtime_values
 
-        d = g.width if not g.key.startswith("polynomial") else int(g.key[len("polynomial") :])
-        values[g.field] = [list(shape_values(world.obstacles[i], d)) for i in g.indices]
+        d = int(g.key[len("polynomial") :]) if g.key.startswith("polynomial") else None
+        values[g.field] = [list(runtime_values(world.obstacles[i], d)) for i in g.indices]
     return values

@@ -6,9 +6,9 @@
  *
  * Provenance
  *   nfgen 0.1.0, SymPy 1.14.0
- *   template nf.h.jinja sha256:5eebe9da0cd3ede5517c7881d181e653b776dda1ddf379575d380b495494e0ef
+ *   template nf.h.jinja sha256:bae91a41a4e471eddf9a18a0033e83b862c96674da434e052409b7e869dc8268
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:2a227cf864514d494e45351d22f21d18a71779f516f2f4664ca3259d135bb43c
+ *   derivation sha256:7e63498abdc53520148859a8fcd3f24eb2ef025a1b3562a64dcdf06c1ec1e9cf
  */
 #ifndef NF_PAPER_FLOAT_H
 #define NF_PAPER_FLOAT_H

@@ -25,6 +25,7 @@ from nfgen.world.model import (
     Workspace,
     WorkspaceShape,
 )
+from nfgen.world.polynomial import shifted_terms
 
 
 def ipow(v: Interval, n: int) -> Interval:
@@ -94,24 +95,6 @@ def _outward(value: Fraction) -> Interval:
     lo = math.nextafter(f, -math.inf) if exact > value else f
     hi = math.nextafter(f, math.inf) if exact < value else f
     return Interval(lo, hi)
-
-
-def shifted_terms(terms, origin: tuple[float, float]) -> dict[tuple[int, int], Fraction]:
-    """The exact coefficients d_ij of sum c x^i y^j = sum d_ij u^i v^j, (u, v) = r - origin
-    (the double coefficients and origin taken as exact numbers: the same function)."""
-    ox, oy = Fraction(origin[0]), Fraction(origin[1])
-    out: dict[tuple[int, int], Fraction] = {}
-    for i, j, c in terms:
-        cf = Fraction(c)
-        for k in range(i + 1):  # (u + ox)^i = sum C(i, k) u^k ox^(i - k)
-            ak = cf * math.comb(i, k) * ox ** (i - k)
-            if ak == 0:
-                continue
-            for m in range(j + 1):
-                d = ak * math.comb(j, m) * oy ** (j - m)
-                if d:
-                    out[(k, m)] = out.get((k, m), Fraction(0)) + d
-    return {key: v for key, v in out.items() if v != 0}
 
 
 class PolyEnclosure:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import ClassVar
 
 # Shapes (issue #11). Every obstacle and workspace class has ``kind``; the obstacle
@@ -121,6 +122,15 @@ class Polynomial:
     @property
     def degree(self) -> int:
         return max(i + j for i, j, _ in self.terms)
+
+    @cached_property
+    def centred(self) -> tuple[tuple[int, int, float], ...]:
+        """(i, j, c') of the same polynomial in d = r - center, sum c'_ij d_x^i d_y^j: the
+        exact re-expansion of ``terms`` rounded once (nfgen.world.polynomial.centred_terms),
+        the coefficients generated code holds (docs/numerics.md)."""
+        from nfgen.world.polynomial import centred_terms
+
+        return centred_terms(self.terms, self.center)
 
 
 #: Every obstacle kind, in the order generated code loops over them.

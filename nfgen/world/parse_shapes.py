@@ -13,7 +13,12 @@ from nfgen.world.model import (
     Workspace,
     WorkspaceShape,
 )
-from nfgen.world.polynomial import MAX_DEGREE, PolynomialError, polynomial_terms
+from nfgen.world.polynomial import (
+    MAX_DEGREE,
+    PolynomialError,
+    centred_terms,
+    polynomial_terms,
+)
 from nfgen.world.schema import _clip, _positive, _values, shape_of
 
 #: Range of a box exponent p: 2 is the rounded box; above 8 the corners are so sharp that
@@ -73,6 +78,7 @@ def build_obstacle(raw: dict, source: str, where: str) -> Shape:
         text = vals["beta"]
         try:
             terms = polynomial_terms(text)
+            centred_terms(terms, vals["center"])  # what generated code holds: finite
         except PolynomialError as exc:
             raise WorldError(
                 f"{place}: beta",

@@ -316,3 +316,45 @@ def polynomial_terms(text: str) -> tuple[tuple[int, int, float], ...]:
     if not out or max(i + j for i, j, _ in out) == 0:
         raise PolynomialError("beta is a constant after rounding: it needs x or y", 1)
     return tuple(out)
+
+
+def shifted_terms(terms, origin: tuple[float, float]) -> dict[tuple[int, int], Fraction]:
+    """The exact coefficients d_ij of sum c x^i y^j = sum d_ij u^i v^j, (u, v) = r - origin
+    (the double coefficients and origin taken as exact numbers: the same function)."""
+    ox, oy = Fraction(origin[0]), Fraction(origin[1])
+    out: dict[tuple[int, int], Fraction] = {}
+    for i, j, c in terms:
+        cf = Fraction(c)
+        for k in range(i + 1):  # (u + ox)^i = sum C(i, k) u^k ox^(i - k)
+            ak = cf * math.comb(i, k) * ox ** (i - k)
+            if ak == 0:
+                continue
+            for m in range(j + 1):
+                d = ak * math.comb(j, m) * oy ** (j - m)
+                if d:
+                    out[(k, m)] = out.get((k, m), Fraction(0)) + d
+    return {key: v for key, v in out.items() if v != 0}
+
+
+def centred_terms(terms, center: tuple[float, float]) -> tuple[tuple[int, int, float], ...]:
+    """The coefficients generated code evaluates (issue #11, docs/numerics.md): ``terms``
+    (sum c_ij x^i y^j, the model's doubles) re-expanded exactly about ``center`` into
+    sum c'_ij d_x^i d_y^j, d = r - center (:func:`shifted_terms`, rationals), each c'_ij
+    then rounded once to the nearest double. Sorted by degree, then by i descending; zero
+    coefficients left out. Near the obstacle |d| is small, so the centred sums do not
+    cancel the large terms that absolute coordinates far from the origin carry. Raises
+    :class:`PolynomialError` if a centred coefficient exceeds the double range."""
+    exact = shifted_terms(terms, center)
+    out = []
+    for (i, j), c in sorted(exact.items(), key=lambda kv: (sum(kv[0]), -kv[0][0])):
+        try:
+            value = float(c)  # Fraction -> float is correctly rounded
+        except OverflowError:
+            value = math.inf
+        if not math.isfinite(value):
+            raise PolynomialError(
+                f"the coefficient of d_x^{i} d_y^{j} about the center exceeds the double range", 1
+            )
+        if value != 0.0:
+            out.append((i, j, value))
+    return tuple(out)

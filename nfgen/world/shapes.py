@@ -45,10 +45,13 @@ def obstacle_beta(o: Shape, x, y) -> np.ndarray:
         dx, dy = _frame(o.center, o.rotation, x, y)
         return a * b * (_superellipse(dx, dy, a, b, o.exponent) - 1.0)
     if isinstance(o, Polynomial):
-        xa, ya = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
-        total = np.zeros(np.broadcast(xa, ya).shape)
-        for i, j, c in o.terms:
-            total = total + c * xa**i * ya**j
+        # In the offsets from the centre (o.centred), as generated code: the absolute
+        # form cancels large terms far from the origin (docs/numerics.md).
+        ex = np.asarray(x, dtype=float) - o.center[0]
+        ey = np.asarray(y, dtype=float) - o.center[1]
+        total = np.zeros(np.broadcast(ex, ey).shape)
+        for i, j, c in o.centred:
+            total = total + c * ex**i * ey**j
         return total
     raise TypeError(f"not an obstacle shape: {o!r}")
 
@@ -87,13 +90,14 @@ def obstacle_grad(o: Shape, x, y) -> tuple[np.ndarray, np.ndarray]:
     if isinstance(o, Ellipse | Box):
         return _superellipse_grad(o, xa, ya, 1.0)
     if isinstance(o, Polynomial):
-        gx = np.zeros(np.broadcast(xa, ya).shape)
+        ex, ey = xa - o.center[0], ya - o.center[1]
+        gx = np.zeros(np.broadcast(ex, ey).shape)
         gy = np.zeros_like(gx)
-        for i, j, c in o.terms:
+        for i, j, c in o.centred:
             if i:
-                gx = gx + i * c * xa ** (i - 1) * ya**j
+                gx = gx + i * c * ex ** (i - 1) * ey**j
             if j:
-                gy = gy + j * c * xa**i * ya ** (j - 1)
+                gy = gy + j * c * ex**i * ey ** (j - 1)
         return gx, gy
     raise TypeError(f"not an obstacle shape: {o!r}")
 

@@ -14,7 +14,7 @@ import sympy as sp
 from nfgen.derive import stable
 from nfgen.derive.codegen.blocks import full_blocks, shape_blocks
 from nfgen.derive.codegen.c.printer import NfCPrinter, Precision
-from nfgen.derive.symbols import SHAPE, WORKSPACE_BOX, coefficient_symbols, key_degree
+from nfgen.derive.symbols import SHAPE, WORKSPACE_BOX, key_degree, polynomial_parameters
 
 
 def _unpack(block: stable.Block, sources: dict[sp.Symbol, str], real: str) -> list[str]:
@@ -46,7 +46,7 @@ def printed_shape_blocks(precision: Precision, keys: tuple[str, ...], workspace:
     out: dict = {"groups": {}, "workspace_box": None}
     for key in keys:
         block = blocks[key]
-        syms = coefficient_symbols(0, key_degree(key)) if key.startswith("polynomial") else SHAPE
+        syms = polynomial_parameters(key_degree(key)) if key.startswith("polynomial") else SHAPE
         src = {s: f"prm->FIELD[IDX][{i}]" for i, s in enumerate(syms)}
         out["groups"][key] = {
             "p1": print_block(block, printer, "s", {n: f"const {real} s_{n}" for n in names}, real),

@@ -5,7 +5,8 @@ fold and head with f_xy), unrolled over the world's obstacles in file order as
 :func:`emit.build_eval` unrolls circles: the nearest factor is always kept apart and its
 value recomputed with error-free transformations (the C helpers nf_circle, nf_box_value
 and nf_poly_value). Inputs: pose, goal, workspace (cx, cy, rho_0 or cx, cy, c, s, a, b),
-obstacles (every obstacle's canonical numbers, file order, symbols.ParamLayout) and gains.
+obstacles (every obstacle's numbers in file order, symbols.runtime_values: a polynomial
+as its centre and centred coefficients) and gains.
 """
 
 from __future__ import annotations
@@ -29,9 +30,10 @@ from nfgen.derive.symbols import (
     WORKSPACE,
     WORKSPACE_BOX,
     ParamLayout,
-    coefficient_symbols,
     key_degree,
     log_beta_scale,
+    polynomial_parameters,
+    runtime_values,
     theta,
     x,
     y,
@@ -94,14 +96,21 @@ def accurate_box(px, py, q, p: int):
     return q[4] * q[5] * (k / total)
 
 
-def accurate_poly(px, py, coef, degree: int):
-    """sum c_ij x^i y^j with double-words, as nf_poly_value."""
+def _offset_powers(px, py, q, degree: int):
+    """Double-word powers 0..degree of the exact offsets (TwoSum) d = (px, py) - (q0, q1)."""
+    ex, ey = _two_sum(px, -q[0]), _two_sum(py, -q[1])
     xs, ys = [(ca.SX(1.0), ca.SX(0.0))], [(ca.SX(1.0), ca.SX(0.0))]
     for _ in range(degree):
-        xs.append(_dw_mul(*xs[-1], px, 0.0))
-        ys.append(_dw_mul(*ys[-1], py, 0.0))
+        xs.append(_dw_mul(*xs[-1], *ex))
+        ys.append(_dw_mul(*ys[-1], *ey))
+    return xs, ys
+
+
+def accurate_poly(px, py, q, degree: int):
+    """sum c'_ij d_x^i d_y^j with double-words, q = (centre, c'), as nf_poly_value."""
+    xs, ys = _offset_powers(px, py, q, degree)
     sh, sl = ca.SX(0.0), ca.SX(0.0)
-    for c, (i, j) in zip(coef, monomials(degree), strict=True):
+    for c, (i, j) in zip(q[2:], monomials(degree), strict=True):
         ph, pl = _dw_mul(*xs[i], *ys[j])
         th, tl = _dw_mul(ph, pl, c, 0.0)
         sh, e = _two_sum(sh, th)
@@ -109,14 +118,11 @@ def accurate_poly(px, py, coef, degree: int):
     return sh + sl
 
 
-def accurate_poly_all(px, py, coef, degree: int) -> list:
+def accurate_poly_all(px, py, q, degree: int) -> list:
     """f and its five derivatives with double-words, as the C helper nf_poly_dw."""
-    xs, ys = [(ca.SX(1.0), ca.SX(0.0))], [(ca.SX(1.0), ca.SX(0.0))]
-    for _ in range(degree):
-        xs.append(_dw_mul(*xs[-1], px, 0.0))
-        ys.append(_dw_mul(*ys[-1], py, 0.0))
+    xs, ys = _offset_powers(px, py, q, degree)
     acc = [(ca.SX(0.0), ca.SX(0.0)) for _ in range(6)]
-    for c, (i, j) in zip(coef, monomials(degree), strict=True):
+    for c, (i, j) in zip(q[2:], monomials(degree), strict=True):
         slots = ((i, j, 1), (i - 1, j, i), (i, j - 1, j), (i - 2, j, i * (i - 1)))
         slots += ((i - 1, j - 1, i * j), (i, j - 2, j * (j - 1)))
         for k, (a, b, m) in enumerate(slots):
@@ -212,17 +218,20 @@ def build_eval_shaped(lay: ParamLayout) -> tuple[list[ca.SX], list[ca.SX]]:
 
 
 def _syms(kind: str) -> tuple[sp.Symbol, ...]:
-    return coefficient_symbols(0, key_degree(kind)) if kind.startswith("polynomial") else SHAPE
+    return polynomial_parameters(key_degree(kind)) if kind.startswith("polynomial") else SHAPE
 
 
 def shaped_inputs(world, lay: ParamLayout) -> list[ca.DM]:
-    """The world's numbers as DM values of inputs 2..5 (goal, workspace, obstacles, gains)."""
+    """The world's numbers as DM values of inputs 2..5 (goal, workspace, obstacles, gains):
+    those of ``lay.values`` but each polynomial as its centre and centred coefficients
+    (symbols.runtime_values), as the C params hold them."""
     vals = lay.values(world)
+    obs = [v for o in world.obstacles for v in runtime_values(o)]
     n_ws = 3 if lay.workspace == "circle" else 6
     g = len(GAINS) + 1
     return [
         ca.DM(list(vals[:3])),
         ca.DM(list(vals[3 : 3 + n_ws])),
-        ca.DM(list(vals[3 + n_ws : len(vals) - g])),
+        ca.DM(obs),
         ca.DM(list(vals[len(vals) - g :])),
     ]
