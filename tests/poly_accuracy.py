@@ -1,10 +1,14 @@
 """grad V accuracy on the discs written as polynomials (shape_worlds.polynomial_world),
 sampled as test_ill_conditioned_polynomials_keep_the_targets samples them: the table of
-docs/numerics.md, "Polynomials are evaluated about their centre". Run:
+docs/numerics.md, "Polynomials are evaluated about their centre"; then the float build
+of a polynomial outside the float domain (a thin ellipse written out, "The domain of a
+polynomial") against the double world's reference. Run:
 python tests/poly_accuracy.py [POSES]."""
 
 from __future__ import annotations
 
+import math
+import random
 import sys
 from pathlib import Path
 
@@ -17,6 +21,10 @@ from shape_worlds import polynomial_world
 
 from nfgen.derive import reference
 from nfgen.runtime.bindings import NfLibrary
+from nfgen.world import parse_world
+
+THIN = "10001*(x + 1.5)**2 - 19998*(x + 1.5)*(y - 1.5) + 10001*(y - 1.5)**2 - 0.01"
+ELLIPSE = "(x + 1.5)**2 + 4*(y - 1.5)**2 - 0.25"
 
 
 def _rel(a, b) -> float:
@@ -41,6 +49,34 @@ def worst(k: int, precision: str, count: int) -> tuple[float, int]:
     return out_worst, n
 
 
+def with_polynomial(beta: str):
+    """tests/data/mixed.toml with its polynomial (#4, centre (-1.5, 1.5)) replaced."""
+    text = (Path(__file__).parent / "data" / "mixed.toml").read_text()
+    head, rest = text.split('beta = "', 1)
+    return parse_world((head + f'beta = "{beta}"' + rest.split('"', 1)[1]).encode(), "w", "w")
+
+
+def ring_vs_double(beta: str, count: int = 40) -> float:
+    """Worst grad V error of the float build against the double world's reference at
+    float32 poses 1.5 ... 3 bound from the polynomial's centre."""
+    world = with_polynomial(beta)
+    ref32 = float32_world(world)
+    lib, o = NfLibrary(world, "float"), world.obstacles[3]
+    rng, out, n = random.Random(1), 0.0, 0
+    while n < count:
+        r, phi = rng.uniform(1.5 * o.bound, 3 * o.bound), rng.uniform(0, 2 * math.pi)
+        q = (o.center[0] + r * math.cos(phi), o.center[1] + r * math.sin(phi), 0.3)
+        q = tuple(float(np.float32(v)) for v in q)
+        if reference.shaped_violation(world, q) or reference.shaped_violation(ref32, q):
+            continue
+        code, res = lib.evaluate(q)
+        if code:
+            continue
+        g = [float(v) for v in reference.evaluate(world, q).grad]
+        out, n = max(out, _rel(res["grad"], g)), n + 1
+    return out
+
+
 def main() -> None:
     count = int(sys.argv[1]) if len(sys.argv) > 1 else 80
     print("| disc | double ∇V | float ∇V |")
@@ -48,6 +84,11 @@ def main() -> None:
     for k in (3, 6):
         (d, nd), (f, nf) = worst(k, "double", count), worst(k, "float", count)
         print(f"| degree {2 * k} | {d:.1e} ({nd} poses) | {f:.1e} ({nf} poses) |", flush=True)
+    from nfgen.float_domain import poly_condition
+
+    for name, beta in (("thin ellipse", THIN), ("ellipse", ELLIPSE)):
+        cond = poly_condition(with_polynomial(beta).obstacles[3])
+        print(f"{name}: condition {cond:.3g}, float vs double world {ring_vs_double(beta):.1e}")
 
 
 if __name__ == "__main__":

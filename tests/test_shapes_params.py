@@ -11,6 +11,7 @@ import re
 import pytest
 from shape_worlds import mixed_box_world
 
+from nfgen.derive import nf
 from nfgen.derive.codegen import layout
 from nfgen.runtime.bindings import NfLibrary, generated_sources
 from nfgen.world import default_world
@@ -47,6 +48,12 @@ def test_groups_hold_the_canonical_numbers(lib: NfLibrary) -> None:
     assert got == pytest.approx(want, rel=1e-7)
     assert list(p.workspace_box) == pytest.approx([*WORLD.workspace.rotation, 3.0, 2.5], rel=1e-7)
     assert p.workspace[2] == pytest.approx(math.hypot(3.0, 2.5), rel=1e-7)
+    # a polynomial: its centre, then its coefficients about it (Polynomial.centred)
+    poly = WORLD.obstacles[4]
+    row = list(p.polynomial4[0])
+    assert row[:2] == [*poly.center] and len(row) == 2 + 15
+    centred = {(i, j): c for i, j, c in poly.centred}
+    assert row[2:] == pytest.approx([centred.get(m, 0.0) for m in nf.monomials(4)], rel=1e-7)
     assert _check(lib, p) == 0
 
 
@@ -56,6 +63,7 @@ CASES = [
     ("rotation not unit", lambda p: p.box2[0].__setitem__(2, 0.9), "ERR_PARAM_OBSTACLE"),
     ("centre beyond", lambda p: p.box2[0].__setitem__(0, 1e9), "ERR_PARAM_OBSTACLE"),
     ("NaN coefficient", lambda p: p.polynomial4[1].__setitem__(3, math.nan), "ERR_PARAM_NONFINITE"),
+    ("polynomial centre", lambda p: p.polynomial4[0].__setitem__(1, -1e9), "ERR_PARAM_OBSTACLE"),
     ("NaN rotation", lambda p: p.ellipse[0].__setitem__(3, math.nan), "ERR_PARAM_NONFINITE"),
     ("workspace a zero", lambda p: p.workspace_box.__setitem__(2, 0.0), "ERR_PARAM_WORKSPACE"),
     ("workspace angle", lambda p: p.workspace_box.__setitem__(0, 2.0), "ERR_PARAM_WORKSPACE"),
