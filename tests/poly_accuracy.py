@@ -49,6 +49,19 @@ def worst(k: int, precision: str, count: int) -> tuple[float, int]:
     return out_worst, n
 
 
+def worst_casadi(k: int, count: int) -> float:
+    """Worst relative grad V error of the CasADi function (double) on the same poses."""
+    from nfgen.derive.codegen.casadi.emit import casadi_functions
+
+    world = polynomial_world(k)
+    fn = casadi_functions(world)[f"nf_{world.name}_eval_world"]
+    out = 0.0
+    for q in sample(world, count, seed=3, box=3.5):
+        g = [float(v) for v in reference.evaluate(world, q).grad]
+        out = max(out, _rel(np.asarray(fn(q)[1]).ravel(), g))
+    return out
+
+
 def with_polynomial(beta: str):
     """tests/data/mixed.toml with its polynomial (#4, centre (-1.5, 1.5)) replaced."""
     text = (Path(__file__).parent / "data" / "mixed.toml").read_text()
@@ -79,11 +92,12 @@ def ring_vs_double(beta: str, count: int = 40) -> float:
 
 def main() -> None:
     count = int(sys.argv[1]) if len(sys.argv) > 1 else 80
-    print("| disc | double ∇V | float ∇V |")
-    print("|---|---:|---:|")
+    print("| disc | double ∇V | float ∇V | CasADi ∇V |")
+    print("|---|---:|---:|---:|")
     for k in (3, 6):
         (d, nd), (f, nf) = worst(k, "double", count), worst(k, "float", count)
-        print(f"| degree {2 * k} | {d:.1e} ({nd} poses) | {f:.1e} ({nf} poses) |", flush=True)
+        c = worst_casadi(k, count)
+        print(f"| degree {2 * k} | {d:.1e} ({nd}) | {f:.1e} ({nf}) | {c:.1e} ({nd}) |", flush=True)
     from nfgen.float_domain import poly_condition
 
     for name, beta in (("thin ellipse", THIN), ("ellipse", ELLIPSE)):
