@@ -5,7 +5,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.c.jinja sha256:f9ce94d7517a327640beb45f567a98da732e87e7646b3e4c7ad9750513893ba9
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:41b2a7a7dd82a2954d3f1dba5f9e70eb4b7f21b2c049ca0d8599b6d9750228b4
+ *   derivation sha256:ed920117de1b2312392cb8ddab6ca96b14e2da0e0b54284191da5a39258164c0
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power

@@ -6,9 +6,9 @@
  *
  * Provenance
  *   nfgen 0.1.0, SymPy 1.14.0
- *   template nf.h.jinja sha256:e601e77ffa878d91f12f3a36f90047573ca25ddfaa844b7acba092b3fa78b66b
+ *   template nf.h.jinja sha256:a64fe267da2b2905e22b53e8118eebe123f2c3f0a74e31779db7ce2386cd40e0
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:41b2a7a7dd82a2954d3f1dba5f9e70eb4b7f21b2c049ca0d8599b6d9750228b4
+ *   derivation sha256:ed920117de1b2312392cb8ddab6ca96b14e2da0e0b54284191da5a39258164c0
  */
 #ifndef NF_PAPER_FLOAT_H
 #define NF_PAPER_FLOAT_H
