@@ -9,6 +9,7 @@ import ctypes
 import math
 from pathlib import Path
 
+import mpmath
 import numpy as np
 import pytest
 import sympy as sp
@@ -175,7 +176,11 @@ def test_scaled_box_derivatives_equal_the_plain_formula(p) -> None:
 @pytest.mark.parametrize("p", [1, 2, 5])
 def test_box_block_equals_the_derivatives_of_nf(p) -> None:
     """The printed box factor (rotation, scaling, chain rule) equals SymPy's derivatives of
-    nf.box_function at points away from the axes (a numeric identity at 30 digits)."""
+    nf.box_function at points away from the axes (a numeric identity at 30 digits).
+
+    Both sides are evaluated in 60-digit mpmath arithmetic through lambdify (the rounding
+    error is below 1e-55 here); ``evalf(30, subs=...)`` on the expanded block gave the same
+    digits but took about a minute per shape (SymPy's adaptive evalf re-walks the tree)."""
     block = stable_shapes.shape_block("ellipse" if p == 1 else f"box{p}")
     ours = block.expanded()
     plain = nf.box_function(*SHAPE, p)
@@ -190,9 +195,12 @@ def test_box_block_equals_the_derivatives_of_nf(p) -> None:
     ang = 0.37
     pt = {x: 0.9, y: -0.4, SHAPE[0]: 0.2, SHAPE[1]: 0.1, SHAPE[2]: math.cos(ang)}
     pt |= {SHAPE[3]: math.sin(ang), SHAPE[4]: 0.5, SHAPE[5]: 0.3}
+    symbols = list(pt)
+    args = [mpmath.mpf(pt[s]) for s in symbols]
     for name, expr in want.items():
-        a = ours[name].evalf(30, subs=pt)
-        b = expr.evalf(30, subs=pt)
+        with mpmath.workdps(60):
+            a = sp.lambdify(symbols, ours[name], "mpmath")(*args)
+            b = sp.lambdify(symbols, expr, "mpmath")(*args)
         assert abs(a - b) <= 1e-20 * (1 + abs(b)), name
 
 
