@@ -23,6 +23,16 @@ def paper_world() -> World:
     return default_world()
 
 
+@pytest.fixture(scope="session")
+def paper_generation(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """``nfgen generate --out DIR`` of the paper world, run once per session in a fresh
+    process. Shared: copy it before changing anything in it."""
+    out = tmp_path_factory.mktemp("paper-generation") / "paper"
+    proc = run_cli("generate", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    return out
+
+
 def world_from_text(text: str, name: str = "test") -> World:
     return parse_world(text.encode(), source=f"{name}.toml", name=name)
 

@@ -105,11 +105,10 @@ def _generate_b(world_b: Path, out: Path) -> float:
 
 
 @pytest.fixture(scope="module")
-def trees(tmp_path_factory: pytest.TempPathFactory) -> Trees:
+def trees(tmp_path_factory: pytest.TempPathFactory, paper_generation: Path) -> Trees:
     root = tmp_path_factory.mktemp("trees")
     a = root / "a" / "paper"
-    proc = run_cli("generate", "--out", str(a))
-    assert proc.returncode == 0, proc.stderr
+    shutil.copytree(paper_generation, a)
     world_b = root / "world_b.toml"
     world_b.write_text(WORLD_B)
     outs = [root / f"b{i}" / "paper" for i in range(WORKERS)]
