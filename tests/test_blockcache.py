@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -43,8 +44,22 @@ def test_cached_and_derived_generation_are_byte_identical(tmp_path: Path) -> Non
     assert derived == first == warm
 
 
-def test_no_casadi_writes_the_same_c_without_importing_sympy(tmp_path: Path) -> None:
-    cache = tmp_path / "cache"
+def _warm_cache(cache: Path) -> Path:
+    """A fresh cache holding the run's printed blocks (after ``paper_generation`` the run's
+    cache has them), so that the tests below need not derive just to fill it; an entry
+    that is missing there is derived by the first generation, as before."""
+    cache.mkdir()
+    for precision in ("double", "float"):
+        entry = blockcache.entry_path(precision)
+        if blockcache.load(precision) is not None:
+            shutil.copy2(entry, cache / entry.name)
+    return cache
+
+
+def test_no_casadi_writes_the_same_c_without_importing_sympy(
+    tmp_path: Path, paper_generation: Path
+) -> None:
+    cache = _warm_cache(tmp_path / "cache")
     full = _generate(tmp_path / "a", cache)
     env = os.environ | {"NFGEN_CACHE": str(cache)}
     env.pop("NFGEN_NO_CACHE", None)
@@ -89,8 +104,8 @@ def test_the_key_changes_with_the_derivation(monkeypatch: pytest.MonkeyPatch) ->
     assert blockcache.entry_path("float") != blockcache.entry_path("double")
 
 
-def test_check_derives_afresh_and_ignores_the_cache(tmp_path: Path) -> None:
-    cache = tmp_path / "cache"
+def test_check_derives_afresh_and_ignores_the_cache(tmp_path: Path, paper_generation: Path) -> None:
+    cache = _warm_cache(tmp_path / "cache")
     _generate(tmp_path / "a", cache)
     entry = next(p for p in cache.iterdir() if "-double-" in p.name)
     doc = json.loads(entry.read_text())

@@ -16,8 +16,15 @@ def _eval(*args: str) -> dict:
     return json.loads(proc.stdout)
 
 
-def test_eval_paper_start_pose_json_keys() -> None:
-    out = _eval("--pose", "-2,-0.48,1.5")
+@pytest.fixture(scope="module")
+def reference_eval() -> dict:
+    """``nfgen eval --pose -2,-0.48,1.5 --json`` (the default backend, the reference): one
+    run shared by the tests below, which used to repeat the same deterministic command."""
+    return _eval("--pose", "-2,-0.48,1.5")
+
+
+def test_eval_paper_start_pose_json_keys(reference_eval: dict) -> None:
+    out = reference_eval
     assert set(out) >= {"V", "grad", "hessian", "pose"}
     assert out["pose"] == [-2.0, -0.48, 1.5]
     assert (
@@ -30,8 +37,8 @@ def test_eval_paper_start_pose_json_keys() -> None:
 
 
 @pytest.mark.parametrize(("backend", "tol"), [("c", 1e-12), ("casadi", 1e-12), ("c-float", 1e-5)])
-def test_backends_agree_with_reference(backend: str, tol: float) -> None:
-    ref = _eval("--pose", "-2,-0.48,1.5")
+def test_backends_agree_with_reference(backend: str, tol: float, reference_eval: dict) -> None:
+    ref = reference_eval
     got = _eval("--pose", "-2,-0.48,1.5", "--backend", backend)
     assert abs(got["V"] - ref["V"]) <= tol
     for a, b in zip(got["grad"], ref["grad"], strict=True):
