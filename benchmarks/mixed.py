@@ -5,8 +5,11 @@ The circle world is ``bench_world(base, n)`` (the lattice world of the main tabl
 mixed one replaces, of every five obstacles, four by a shape inscribed in the same circle
 (so the worlds stay valid and alike): an ellipse, a box of exponent 2, a box of exponent 4
 and a quadratic polynomial, in a box room (exponent 2) that holds the circular workspace.
-Both are timed through the generated double C (``nf_eval`` per pose, as the regions'
-batch evaluator calls it) on the same free-space poses, their passes interleaved.
+Both are timed through each world's fastest entry point, ``nf_eval_packed`` of the
+packed default parameters (the circles' and the shape groups' lanes; a C loop over the
+poses, :data:`_PACKED_BATCH`), on the same free-space poses, their passes interleaved.
+``scalar`` adds the same through ``nf_eval`` (the exact scalar pass alone, as the regions'
+batch evaluator calls it), reported beside it.
 """
 
 from __future__ import annotations
@@ -57,12 +60,43 @@ def mixed_world(circles: World) -> World:
     )
 
 
-def _batch(world: World):
+#: eval_packed over n poses, as critical_batch.c does with eval.
+_PACKED_BATCH = r"""
+#define NF_USE_GENERIC_NAMES
+#include NF_WORLD_HEADER
+
+int NF_API(packed_batch)(const nf_params *prm, int n, const double *poses, double *out,
+                         int *codes);
+
+int NF_API(packed_batch)(const nf_params *prm, int n, const double *poses, double *out,
+                         int *codes)
+{
+    static NF_API(packed) pk;
+    nf_eval_out o;
+    int k;
+    NF_API(pack)(prm, &pk);
+    for (k = 0; k < n; ++k) {
+        codes[k] = NF_API(eval_packed)(&pk, poses + 3 * k, &o);
+        out[4 * k] = o.grad_norm;
+        out[4 * k + 1] = o.hess[0];
+        out[4 * k + 2] = o.hess[1];
+        out[4 * k + 3] = o.hess[4];
+    }
+    return 0;
+}
+"""
+
+
+def _batch(world: World, packed: bool = True):
     from nfgen.runtime.bindings import NfLibrary
 
-    src = resources.files("nfgen.analysis").joinpath("c/critical_batch.c").read_text()
-    lib = NfLibrary(world, "double", extra_sources=(("nfgen_critical_batch.c", src),))
-    fn = getattr(lib.lib, lib.names.prefix + "critical_batch")
+    if packed:
+        name, src = "packed_batch", _PACKED_BATCH
+    else:
+        name = "critical_batch"
+        src = resources.files("nfgen.analysis").joinpath("c/critical_batch.c").read_text()
+    lib = NfLibrary(world, "double", extra_sources=((f"nfgen_{name}.c", src),))
+    fn = getattr(lib.lib, lib.names.prefix + name)
     dptr = ctypes.POINTER(ctypes.c_double)
     fn.argtypes = [ctypes.POINTER(lib.Params), ctypes.c_int, dptr, dptr,
                    ctypes.POINTER(ctypes.c_int)]  # fmt: skip
@@ -88,7 +122,12 @@ def measure(base: World, n: int = 64, passes: int = 31, poses: int = 1000) -> di
     kinds = sorted({o.kind for o in mixed.obstacles} | {"box workspace"})
     out: dict = {"n": n, "target_ratio": TARGET_RATIO, "kinds": kinds}
     try:
-        runs = {"circles": _batch(circles), "mixed": _batch(mixed)}
+        runs = {
+            "circles": _batch(circles),
+            "mixed": _batch(mixed),
+            "circles_scalar": _batch(circles, packed=False),
+            "mixed_scalar": _batch(mixed, packed=False),
+        }
     except Exception as exc:  # e.g. no shapes in the generated code yet (#11)
         return out | {"skipped": f"{type(exc).__name__}: {exc}"[:200]}
     pts = np.array(free_space_points(circles, poses, seed=n), dtype=float)
@@ -113,9 +152,13 @@ def measure(base: World, n: int = 64, passes: int = 31, poses: int = 1000) -> di
     med = {k: float(np.median(v)) for k, v in times.items()}
     ratio = med["mixed"] / med["circles"]
     return out | {
+        "entry_point": "eval_packed",
         "circles_ns": med["circles"],
         "mixed_ns": med["mixed"],
         "ratio": ratio,
+        "scalar_circles_ns": med["circles_scalar"],
+        "scalar_mixed_ns": med["mixed_scalar"],
+        "scalar_ratio": med["mixed_scalar"] / med["circles_scalar"],
         "within_target": ratio <= TARGET_RATIO,
         "poses": int(pts.shape[0]),
         "passes": passes,
@@ -129,7 +172,13 @@ def text(row: dict) -> str:
     verdict = "within" if row["within_target"] else "ABOVE"
     return (
         head
-        + f"\n  step (V, grad V, H, double C): circles {row['circles_ns']:.0f} ns, mixed "
-        + f"{row['mixed_ns']:.0f} ns: ratio {row['ratio']:.2f} ({verdict} the target "
+        + f"\n  step (V, grad V, H, double C, eval_packed): circles {row['circles_ns']:.0f} ns, "
+        + f"mixed {row['mixed_ns']:.0f} ns: ratio {row['ratio']:.2f} ({verdict} the target "
         + f"{row['target_ratio']:g}; median of {row['passes']} passes over {row['poses']} poses)\n"
+        + (
+            f"  scalar eval: circles {row['scalar_circles_ns']:.0f} ns, mixed "
+            + f"{row['scalar_mixed_ns']:.0f} ns: ratio {row['scalar_ratio']:.2f}\n"
+            if "scalar_ratio" in row
+            else ""
+        )
     )

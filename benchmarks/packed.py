@@ -10,6 +10,7 @@ from functools import cached_property
 import numpy as np
 
 from nfgen.derive.codegen import layout
+from nfgen.derive.codegen.c.render import packed_shape_arrays
 from nfgen.runtime.bindings import NfLibrary
 
 
@@ -22,8 +23,12 @@ class PackedEval:
     @cached_property
     def Packed(self) -> type:
         lib = self.lib
-        cap = layout.capacity(lib.world.n_obstacles)
+        cap = layout.capacity(layout.n_circles(lib.world))  # the circles: N_OBSTACLES
         fields = [("params", lib.Params)] + [(f"obstacle_{k}", lib.real * cap) for k in "xyr"]
+        fields += [
+            (name, lib.real * n * rows)
+            for name, rows, n in packed_shape_arrays(lib.world, lib.precision)
+        ]
         return type("Packed", (ctypes.Structure,), {"_fields_": fields})
 
     @cached_property

@@ -157,3 +157,128 @@ def shape_block(key: str, role: str = "obstacle") -> Block:
     if key.startswith("polynomial"):
         return polynomial_block(key_degree(key))
     raise ValueError(key)
+
+
+#: The packed form of a rotated shape (ellipse or box), derived from its parameters by
+#: ``pack`` (the public struct keeps SHAPE): the centre, the frame's Jacobian
+#: J = d(u, v)/d(x, y) (u = (c e_x + s e_y)/a, v = (c e_y - s e_x)/b) and a b.
+PACKED = tuple(
+    sp.Symbol(n, real=True) for n in ("j_x", "j_y", "j_ux", "j_uy", "j_vx", "j_vy", "j_ab")
+)
+
+
+def packed_values(role: str = "obstacle") -> tuple[sp.Expr, ...]:
+    """PACKED in terms of the public parameters (SHAPE, or WORKSPACE_BOX)."""
+    cx, cy, c, s, a, b = _params(role)
+    return (cx, cy, c / a, s / a, -s / b, c / b, a * b)
+
+
+#: Newton steps of :func:`inverse_root` from its quadratic start (relative error below
+#: 4e-3 on [1, 2] for every p <= 8, squared by each step): to a few ulps of double, float.
+INVERSE_ROOT_STEPS = {53: 3, 24: 2}
+
+
+def inverse_root(sigma: sp.Symbol, p: int, bits: int, out: sp.Symbol):
+    """Locals computing ``out`` = sigma^(-1/p) for sigma in [1, 2] (to rounding) without
+    division or libm: a quadratic through sigma^(-1/p) at the Chebyshev nodes of [1, 2],
+    then Newton's step for y^(-p) = sigma, y <- y (p + 1 - sigma y^p) / p, which needs
+    no division. Off [1, 2] (sigma NaN: a non-finite factor) the result is meaningless and
+    the caller's tests flag it."""
+    nodes = [sp.Rational(3, 2) - sp.cos(sp.pi * (2 * k + 1) / 6) / 2 for k in range(3)]
+    z = sp.Symbol("z")
+    quad = sp.interpolate([(n, n ** sp.Rational(-1, p)) for n in nodes], z)
+    coeffs = sp.Poly(sp.expand(quad), z).all_coeffs()[::-1]
+    c = [sp.Float(sp.N(ci, 30), 30) for ci in coeffs]
+    steps = INVERSE_ROOT_STEPS[bits]
+    ys = [_local(f"y_{k}") for k in range(steps)] + [out]
+    locs = [(ys[0], c[0] + sigma * (c[1] + sigma * c[2]))]
+    for k in range(steps):
+        y = ys[k]
+        locs.append((ys[k + 1], y * (p + 1 - sigma * y**p) * sp.Float(1 / sp.Integer(p), 30)))
+    return locs
+
+
+def fast_block(key: str, role: str = "obstacle", bits: int = 53) -> Block:
+    """The factor of an ellipse or box (of the box workspace for role "workspace") in
+    PACKED: the same f, ..., f_yy, den as :func:`shape_block`, written for speed.
+
+    u, v are J (x - c); the box's t and its u, v derivatives are :func:`scaled_t`'s with
+    the one division 1/m shared by U and V, and sigma^(-1/p) by :func:`inverse_root`
+    (``bits``: the precision's significand) giving 1/sigma, sigma^(1/p - 1) and
+    sigma^(1/p) by products: no division, sqrt or pow, so that compilers vectorise the
+    lanes (a libm call, even sqrt under the default -fmath-errno, stops them). The x, y
+    derivatives are J^T (t_u, t_v) and J^T H_uv J. An ellipse (p = 1) needs no scaling:
+    t = u^2 + v^2. tests/test_shapes_fast.py checks the
+    outputs against :func:`shape_block`'s to 50 digits.
+    """
+    kx, ky, jux, juy, jvx, jvy, ab = PACKED
+    p = 1 if key == "ellipse" else key_degree(key)
+    ex, ey, u, v = _local("e_x"), _local("e_y"), _local("u"), _local("v")
+    locs: list[tuple[sp.Symbol, sp.Expr]] = [
+        (ex, x - kx),
+        (ey, y - ky),
+        (u, jux * ex + juy * ey),
+        (v, jvx * ex + jvy * ey),
+    ]
+    if p == 1:
+        t, tu, tv, tuu, tuv, tvv = u**2 + v**2, 2 * u, 2 * v, sp.Integer(2), 0, sp.Integer(2)
+    else:
+        m, rm, uu, vv = _local("m"), _local("r_m"), _local("U"), _local("V")
+        u2, v2, qu, qv = _local("U2"), _local("V2"), _local("Q_u"), _local("Q_v")
+        sig, isig, rt, r = _local("sigma"), _local("i_sigma"), _local("rt"), _local("r")
+        yk = _local("y_r")
+        au, av, tt = _local("A_u"), _local("A_v"), _local("t")
+        m0, m1 = _local("m_0"), _local("m_1")
+        locs += [
+            (m, sp.Max(sp.Abs(u), sp.Abs(v))),
+            # At the centre (m = 0, so u = v = 0) U = 1, V = 0 as in box_block, by adding
+            # m_0 = [m = 0]: the one selection is between constants, and 1/m_1 is never
+            # 1/0, so that the lanes stay branch-free under the default -ftrapping-math.
+            (m0, sp.Piecewise((sp.Integer(0), m > 0), (sp.Integer(1), True))),
+            (m1, m + m0),
+            (rm, 1 / m1),
+            (uu, u * rm + m0),
+            (vv, v * rm),
+            (u2, uu**2),
+            (v2, vv**2),
+        ]
+        locs += [
+            (qu, u2 ** (p - 1)),  # U^(2p - 2)
+            (qv, v2 ** (p - 1)),
+            (sig, qu * u2 + qv * v2),
+            *inverse_root(sig, p, bits, yk),
+            (isig, yk**p),  # 1/sigma
+            (r, yk ** (p - 1)),  # sigma^(1/p - 1)
+            (rt, sig * r),  # sigma^(1/p)
+            (au, qu * uu * isig),  # U^(2p - 1) / sigma
+            (av, qv * vv * isig),
+            (tt, m**2 * rt),
+        ]
+        t = tt
+        tu, tv = 2 * m * rt * au, 2 * m * rt * av
+        tuu = r * (2 * (2 * p - 1) * qu) - 4 * (p - 1) * rt * au**2
+        tuv = -4 * (p - 1) * rt * au * av
+        tvv = r * (2 * (2 * p - 1) * qv) - 4 * (p - 1) * rt * av**2
+    k = -ab if role == "workspace" else ab
+    f = k * (t - 1)
+    fx = k * (jux * tu + jvx * tv)
+    fy = k * (juy * tu + jvy * tv)
+    fxx = k * (jux**2 * tuu + 2 * jux * jvx * tuv + jvx**2 * tvv)
+    fxy = k * (jux * juy * tuu + (jux * jvy + juy * jvx) * tuv + jvx * jvy * tvv)
+    fyy = k * (juy**2 * tuu + 2 * juy * jvy * tuv + jvy**2 * tvv)
+    den = ab * (t + 1)
+    outs = (*zip(FACTOR_NAMES, (f, fx, fy, fxx, fxy, fyy), strict=True), ("den", den))
+    # A local that is a bare symbol (y^(p - 1) for p = 2) is substituted, not printed.
+    alias: dict[sp.Symbol, sp.Expr] = {}
+    kept = []
+    for sym, e in locs:
+        e = e.xreplace(alias)
+        if isinstance(e, sp.Symbol):
+            alias[sym] = e
+        else:
+            kept.append((sym, e))
+    locs = kept
+    outs = tuple((n, e.xreplace(alias)) for n, e in outs)
+    name = f"fast_{key}" if role == "obstacle" else f"fast_workspace_{key}"
+    name += f"_{bits}"
+    return Block(name, tuple(locs), outs)

@@ -34,4 +34,7 @@ def test_text_states_the_ratio_and_the_target() -> None:
            "ratio": 1.6, "within_target": False, "target_ratio": 1.5, "passes": 3,
            "poses": 10}  # fmt: skip
     assert "ratio 1.60 (ABOVE the target 1.5" in text(row)
+    assert "eval_packed" in text(row) and "scalar eval" not in text(row)
+    row |= {"scalar_circles_ns": 500.0, "scalar_mixed_ns": 2000.0, "scalar_ratio": 4.0}
+    assert "scalar eval: circles 500 ns, mixed 2000 ns: ratio 4.00" in text(row)
     assert "not timed: why" in text({"n": 64, "kinds": ["box"], "skipped": "why"})

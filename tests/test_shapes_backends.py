@@ -5,7 +5,6 @@ and the scaled box form against the plain formula."""
 
 from __future__ import annotations
 
-import ctypes
 import math
 from pathlib import Path
 
@@ -15,6 +14,7 @@ import sympy as sp
 from shape_sampling import float32_world, ray_boundary, sample
 from shape_worlds import mixed_box_world, mixed_world, polynomial_world
 
+from nfgen.benchmarks.packed import PackedEval
 from nfgen.derive import nf, reference, stable_shapes
 from nfgen.derive.codegen import layout
 from nfgen.derive.symbols import SHAPE, x, y
@@ -40,25 +40,13 @@ def _rel(a, b) -> float:
 
 
 def _packed_eval(lib: NfLibrary):
-    """eval_packed through ctypes: the packed struct is params + the circles' arrays."""
-    cap = layout.capacity(layout.n_circles(lib.world))
-    packed = type(
-        "Packed",
-        (ctypes.Structure,),
-        {"_fields_": [("params", lib.Params)] + [(f"o{k}", lib.real * cap) for k in "xyr"]},
-    )
-    pk = packed()
-    pack = getattr(lib.lib, lib.names.prefix + "pack")
-    pack.argtypes = [ctypes.POINTER(lib.Params), ctypes.POINTER(packed)]
-    p = lib.params()
-    pack(ctypes.byref(p), ctypes.byref(pk))
-    fn = getattr(lib.lib, lib.names.prefix + "eval_packed")
-    fn.argtypes = [ctypes.POINTER(packed), ctypes.POINTER(lib.real), ctypes.POINTER(lib.EvalOut)]
+    """eval_packed through ctypes (benchmarks/packed.py: the packed struct is params, the
+    circles' arrays and the shape groups' arrays)."""
+    pe = PackedEval(lib)
 
     def run(q):
-        out = lib.EvalOut()
-        code = fn(ctypes.byref(pk), (lib.real * 3)(*q), ctypes.byref(out))
-        return code, [float(v) for v in out.grad], np.array(out.hess, float).reshape(3, 3)
+        code, out = pe.evaluate(q)
+        return code, out["grad"], np.array(out["hess"], float)
 
     return run
 

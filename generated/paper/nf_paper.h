@@ -6,9 +6,9 @@
  *
  * Provenance
  *   nfgen 0.1.0, SymPy 1.14.0
- *   template nf.h.jinja sha256:5eebe9da0cd3ede5517c7881d181e653b776dda1ddf379575d380b495494e0ef
+ *   template nf.h.jinja sha256:bab14d14e9297ae3af8cf76110c6efa9b03df511f451634d00d6b6372943b8f1
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:2a227cf864514d494e45351d22f21d18a71779f516f2f4664ca3259d135bb43c
+ *   derivation sha256:86b8a1867518632b09bfe296f462e779776f14e3770da9ed2aeabab4f3a4b98a
  */
 #ifndef NF_PAPER_H
 #define NF_PAPER_H

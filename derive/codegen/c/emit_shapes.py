@@ -11,7 +11,7 @@ from functools import lru_cache
 
 import sympy as sp
 
-from nfgen.derive import stable
+from nfgen.derive import stable, stable_shapes
 from nfgen.derive.codegen.blocks import full_blocks, shape_blocks
 from nfgen.derive.codegen.c.printer import NfCPrinter, Precision
 from nfgen.derive.symbols import SHAPE, WORKSPACE_BOX, coefficient_symbols, key_degree
@@ -28,6 +28,54 @@ def _unpack(block: stable.Block, sources: dict[sp.Symbol, str], real: str) -> li
     ]
 
 
+def _packed_unpack(
+    block: stable.Block, printer: NfCPrinter, sources: dict[sp.Symbol, str], role: str, real: str
+) -> list[str]:
+    """The PACKED values a fast block uses, computed from the public parameters."""
+    values = dict(zip(stable_shapes.PACKED, stable_shapes.packed_values(role), strict=True))
+    used: set[sp.Symbol] = set()
+    for _, e in (*block.locals, *block.outputs):
+        used |= e.free_symbols
+    need = [s for s in stable_shapes.PACKED if s in used]
+    params: set[sp.Symbol] = set()
+    for s in need:
+        params |= values[s].free_symbols
+    order = list(sources)
+    lines = [f"const {real} {s.name} = {sources[s]};" for s in order if s in params]
+    return lines + [f"const {real} {s.name} = {printer.doprint(values[s])};" for s in need]
+
+
+def _split_root(block: stable.Block) -> tuple[stable.Block | None, stable.Block, tuple]:
+    """A box's fast block cut at its inverse root y_r for the lanes: the locals y_r needs
+    (phase 1, a short loop over a chunk of obstacles storing y_r) and the rest (phase 2,
+    reading the phase-1 values it uses, the third item, from per-chunk arrays), so that
+    neither loop's dependency chain outgrows the processor's reordering window. (None,
+    block, ()) for an ellipse (no root)."""
+    names = [s.name for s, _ in block.locals]
+    if "y_r" not in names:
+        return None, block, ()
+    exprs = dict(block.locals)
+    need: set[sp.Symbol] = set()
+    todo = [s for s, _ in block.locals if s.name == "y_r"]
+    while todo:
+        s = todo.pop()
+        if s in need:
+            continue
+        need.add(s)
+        todo += [t for t in exprs[s].free_symbols if t in exprs]
+    first = tuple((s, e) for s, e in block.locals if s in need)
+    rest = tuple((s, e) for s, e in block.locals if s not in need)
+    used: set[sp.Symbol] = set()
+    for _, e in (*rest, *block.outputs):
+        used |= e.free_symbols
+    exports = tuple(s.name for s, _ in first if s in used)
+    return (
+        stable.Block(block.name + "_root", first, ()),
+        stable.Block(block.name + "_rest", rest, block.outputs),
+        exports,
+    )
+
+
 def _no_den(block: stable.Block) -> stable.Block:
     return stable.Block(block.name, block.locals, tuple(o for o in block.outputs if o[0] != "den"))
 
@@ -41,25 +89,58 @@ def printed_shape_blocks(precision: Precision, keys: tuple[str, ...], workspace:
 
     printer = NfCPrinter(precision, _symbol_names())
     real = "float" if precision == "float" else "double"
+    bits = 24 if precision == "float" else 53
     names = (*stable.FACTOR_NAMES, "den")
     blocks = shape_blocks(keys, workspace)
     out: dict = {"groups": {}, "workspace_box": None}
+    s_targets = {n: f"const {real} s_{n}" for n in names}
     for key in keys:
-        block = blocks[key]
-        syms = coefficient_symbols(0, key_degree(key)) if key.startswith("polynomial") else SHAPE
-        src = {s: f"prm->FIELD[IDX][{i}]" for i, s in enumerate(syms)}
-        out["groups"][key] = {
-            "p1": print_block(block, printer, "s", {n: f"const {real} s_{n}" for n in names}, real),
-            "p2": print_block(
-                _no_den(block), printer, "s", {n: f"const {real} s_{n}" for n in names}, real
-            ),
-            "unpack": _unpack(block, src, real),
-        }
         if key.startswith("polynomial"):  # plain values p_*, refined in C if ill-conditioned
-            targets = {n: f"const {real} p_{n}" for n in names}
-            out["groups"][key]["poly"] = print_block(block, printer, "s", targets, real)
+            block = blocks[key]
+            syms = coefficient_symbols(0, key_degree(key))
+            src = {s: f"prm->FIELD[IDX][{i}]" for i, s in enumerate(syms)}
+            soa = {s: f"pk->FIELD_soa[{i}][IDX]" for i, s in enumerate(syms)}
+            poly = print_block(block, printer, "s", {n: f"const {real} p_{n}" for n in names}, real)
+            out["groups"][key] = {
+                "unpack": _unpack(block, src, real),
+                "lanes2_unpack": _unpack(block, soa, real),
+                "poly": poly,
+                "pack": [f"pk->FIELD_soa[{i}][i] = prm->FIELD[i][{i}];" for i in range(len(syms))],
+                "pad": [1] + [0] * (len(syms) - 1),
+                "lanes1": None,
+                "exports": (),
+                "soa_width": len(syms),
+            }
+            continue
+        # Ellipses and boxes: the fast block (stable_shapes.fast_block), from the public
+        # struct in the exact passes and from the packed arrays in the lanes.
+        block = stable_shapes.fast_block(key, "obstacle", bits)
+        src = {s: f"prm->FIELD[IDX][{i}]" for i, s in enumerate(SHAPE)}
+        soa = {s: f"pk->FIELD_soa[{i}][IDX]" for i, s in enumerate(stable_shapes.PACKED)}
+        pack_src = {s: f"prm->FIELD[i][{i}]" for i, s in enumerate(SHAPE)}
+        pack_vals = stable_shapes.packed_values()
+        lanes1, lanes2, exports = _split_root(block)
+        out["groups"][key] = {
+            "p1": print_block(block, printer, "s", s_targets, real),
+            "p2": print_block(_no_den(block), printer, "s", s_targets, real),
+            "unpack": _packed_unpack(block, printer, src, "obstacle", real),
+            "lanes1": None
+            if lanes1 is None
+            else _unpack(lanes1, soa, real) + print_block(lanes1, printer, "s", {}, real),
+            "lanes2_unpack": _unpack(lanes2, soa, real),
+            "lanes2": print_block(lanes2, printer, "s", s_targets, real),
+            "exports": exports,
+            "pad": [0, 0, 0, 0, 0, 0, -1],
+            "pack": [
+                f"pk->FIELD_soa[{i}][i] = "
+                + printer.doprint(v.xreplace({s: sp.Symbol(pack_src[s]) for s in SHAPE}))
+                + ";"
+                for i, v in enumerate(pack_vals)
+            ],
+            "soa_width": len(pack_vals),
+        }
     if workspace != "circle":
-        block = blocks["workspace_box"]
+        block = stable_shapes.fast_block(workspace, "workspace", bits)
         src = {WORKSPACE_BOX[0]: "prm->workspace[0]", WORKSPACE_BOX[1]: "prm->workspace[1]"}
         src |= {s: f"prm->workspace_box[{i}]" for i, s in enumerate(WORKSPACE_BOX[2:])}
         out["workspace_box"] = {
@@ -67,7 +148,7 @@ def printed_shape_blocks(precision: Precision, keys: tuple[str, ...], workspace:
             "p2": print_block(
                 _no_den(block), printer, "w", {n: f"const {real} w_{n}" for n in names}, real
             ),
-            "unpack": _unpack(block, src, real),
+            "unpack": _packed_unpack(block, printer, src, "workspace", real),
         }
     full = full_blocks()
     fold = print_block(
@@ -81,5 +162,10 @@ def printed_shape_blocks(precision: Precision, keys: tuple[str, ...], workspace:
             for ln in fold
         ]
     out["fold_full"] = fold
+    # The same update into lane l of the shape lanes' partial sums (plain sums, as the
+    # circle lanes: each lane sums few terms).
+    out["fold_lanes"] = print_block(
+        full["fold_full"], printer, "c", {n: f"l_{n}[l] +=" for n in stable.SUM_NAMES}, real
+    )
     out["head_full"] = print_block(full["head_full"], printer, "h", _targets_for_head(), real)
     return out

@@ -9,6 +9,7 @@ caller has the printed blocks already (``nfgen generate`` caches them, see
 
 from __future__ import annotations
 
+import struct
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -31,6 +32,8 @@ from nfgen.world import (
 FACTOR_NAMES = ("f", "f_x", "f_y", "f_xx", "f_xy", "f_yy")
 
 _TEMPLATE_DIR = "templates"
+#: Arrays of an ellipse or box group in the packed struct: len(stable_shapes.PACKED).
+PACKED_WIDTH = 7
 
 #: The vectorised obstacle loop: independent partial sums per lane, as many lanes as a
 #: 16-byte vector holds (SSE2, NEON); the compiler turns the lane loop into vector code at
@@ -107,6 +110,48 @@ def _fold_gains(lines: list[str], gains: dict[str, float], precision: Precision)
     return out
 
 
+def padded_count(count: int, precision: Precision) -> int:
+    """A shape group's length in the packed struct: a multiple of the lanes (the pad
+    obstacles' factor is exactly 1 with zero derivatives, so the lanes need no tail)."""
+    lanes = LANES[precision]
+    return -(-count // lanes) * lanes
+
+
+def packed_shape_arrays(world: World, precision: Precision) -> list[tuple[str, int, int]]:
+    """The shape groups' arrays of the packed struct after obstacle_r, in order:
+    (field, rows, padded length) (the ctypes mirror, benchmarks/packed.py)."""
+    out = []
+    for g in layout.groups(world):
+        rows = g.width if g.key.startswith("polynomial") else PACKED_WIDTH
+        out.append((f"{g.field}_soa", rows, padded_count(g.count, precision)))
+    return out
+
+
+def _packed_rows(
+    group: layout.Group, rows: list, precision: Precision, shapes: dict
+) -> list[list[float]]:
+    """A group's arrays in the packed struct (packed_default): the transposed
+    coefficients of a polynomial; an ellipse's or box's stable_shapes.PACKED values,
+    rounded as ``pack`` computes them in this precision (c/a, s/a, -s/b, c/b, a b: one
+    operation on two floats, computed in double and rounded once more to float, is
+    correctly rounded)."""
+
+    def rnd(v: float) -> float:
+        return struct.unpack("f", struct.pack("f", v))[0] if precision == "float" else v
+
+    q = [[rnd(float(v)) for v in row] for row in rows]
+    if group.key.startswith("polynomial"):
+        cols = q
+    else:
+        cols = [
+            [cx, cy, rnd(c / a), rnd(s / a), rnd(-s / b), rnd(c / b), rnd(a * b)]
+            for cx, cy, c, s, a, b in q
+        ]
+    pad = [float(v) for v in shapes["groups"][group.key]["pad"]]
+    cols += [pad] * (padded_count(group.count, precision) - group.count)
+    return [list(col) for col in zip(*cols, strict=True)]
+
+
 def render_c(
     world: World, precision: Precision, printed: dict, fixed_gains: bool = False
 ) -> dict[str, str]:
@@ -147,6 +192,8 @@ def render_c(
                 "count": g.count,
                 "width": g.width,
                 "size": g.count * g.width,
+                "padded": padded_count(g.count, precision),
+                "soa": _packed_rows(g, layout.param_values(world)[g.field], precision, shapes),
             }
             for i, g in enumerate(groups, start=1)
         ],

@@ -1,0 +1,128 @@
+"""The shape groups' fast form (issue #11, "mixed step <= 1.5 x all-circle"): the
+division- and libm-free inverse root, stable_shapes.fast_block against shape_block at 50
+digits, the packed struct's shape arrays (padding, packed_default = pack(params_default))
+and eval_packed deciding as eval on a mixed world in both precisions."""
+
+from __future__ import annotations
+
+import random
+
+import mpmath as mp
+import numpy as np
+import pytest
+import sympy as sp
+from shape_sampling import float32_world, sample
+from shape_worlds import mixed_box_world
+
+from nfgen.benchmarks.mixed import mixed_world
+from nfgen.benchmarks.packed import PackedEval
+from nfgen.derive import stable_shapes
+from nfgen.derive.codegen.c import render
+from nfgen.derive.stable_shapes import INVERSE_ROOT_STEPS, PACKED, fast_block, inverse_root
+from nfgen.derive.symbols import x, y
+from nfgen.runtime.bindings import NfLibrary
+from nfgen.world import default_world
+
+
+@pytest.mark.parametrize("bits", sorted(INVERSE_ROOT_STEPS))
+@pytest.mark.parametrize("p", range(2, 9))
+def test_the_inverse_root_converges_to_below_the_precision_on_1_2(p, bits) -> None:
+    """The algorithm's own error (exact arithmetic, 40 digits) is below 2^-(bits + 4) of
+    sigma^(-1/p) over [1, 2] and a few ulps beyond (U = u / m rounds |U| to 1 +- ulp)."""
+    sigma, out = sp.Symbol("sigma", positive=True), sp.Symbol("y_r")
+    locs = inverse_root(sigma, p, bits, out)
+    fns = [(s, sp.lambdify([sigma, *[t for t, _ in locs[:k]]], e, "mpmath"))
+           for k, (s, e) in enumerate(locs)]  # fmt: skip
+    mp.mp.dps = 40
+    worst = mp.mpf(0)
+    ulp = mp.mpf(2) ** (1 - bits)
+    for sv in [*mp.linspace(1, 2, 201), 1 - 4 * ulp, 2 + 8 * ulp]:
+        vals = []
+        for _s, fn in fns:
+            vals.append(fn(sv, *vals))
+        worst = max(worst, abs(vals[-1] * sv ** (mp.mpf(1) / p) - 1))
+    assert worst < mp.mpf(2) ** -(bits + 4), float(worst)
+
+
+def _fast_vs_shape(key: str, role: str, trials: int) -> float:
+    fast = fast_block(key, role).expanded()
+    ref = stable_shapes.shape_block(key, role).expanded()
+    params = stable_shapes._params(role)
+    subs = dict(zip(PACKED, stable_shapes.packed_values(role), strict=True))
+    args = [*params, x, y]
+    f_fast = {n: sp.lambdify(args, e.xreplace(subs), "mpmath") for n, e in fast.items()}
+    f_ref = {n: sp.lambdify(args, e, "mpmath") for n, e in ref.items()}
+    rng = random.Random(5)
+    mp.mp.dps = 50
+    worst = 0.0
+    for _ in range(trials):
+        ang = mp.mpf(rng.uniform(-3.1, 3.1))
+        a, b = mp.mpf(rng.uniform(0.05, 1)), mp.mpf(rng.uniform(0.05, 1))
+        cx, cy = mp.mpf(rng.uniform(-1, 1)), mp.mpf(rng.uniform(-1, 1))
+        px, py = mp.mpf(rng.uniform(-3, 3)), mp.mpf(rng.uniform(-3, 3))
+        vals = (cx, cy, mp.cos(ang), mp.sin(ang), a, b, px, py)
+        scale = abs(f_ref["den"](*vals))  # the factor's size: a b (t + 1)
+        for n in fast:
+            worst = max(worst, float(abs(f_fast[n](*vals) - f_ref[n](*vals)) / scale))
+    return worst
+
+
+@pytest.mark.parametrize(
+    ("key", "role"),
+    [("ellipse", "obstacle"), ("box2", "obstacle"), ("box3", "obstacle"), ("box4", "obstacle"),
+     ("box2", "workspace")],
+)  # fmt: skip
+def test_fast_block_equals_shape_block_to_the_inverse_roots_error(key, role) -> None:
+    """f, its derivatives and den of the fast form minus shape_block's, relative to the
+    factor's size a b (t + 1), at 50 digits: 0 for an ellipse, the double root's < 1e-17
+    for the boxes (an exact error would show as 1e-3 or more)."""
+    worst = _fast_vs_shape(key, role, 3)
+    assert worst < (1e-40 if key == "ellipse" else 1e-16), worst
+
+
+def test_packed_width_and_padding() -> None:
+    assert len(PACKED) == render.PACKED_WIDTH
+    assert [render.padded_count(n, "double") for n in (1, 4, 5, 13)] == [4, 4, 8, 16]
+    assert [render.padded_count(n, "float") for n in (1, 8, 9)] == [8, 8, 16]
+
+
+WORLDS = {
+    "bench_mixed": lambda: mixed_world(_bench_circles()),
+    "mixed_box": mixed_box_world,
+}
+
+
+def _bench_circles():
+    from nfgen.benchmarks.bench import bench_world
+
+    return bench_world(default_world(), 21)  # 16 + 5: groups of 4 and 5 obstacles (padding)
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+@pytest.mark.parametrize("world_key", list(WORLDS))
+def test_packed_default_is_pack_of_the_default_and_eval_packed_agrees_with_eval(
+    world_key, precision
+) -> None:
+    """Bytes of packed_default = pack(params_default), pads included; eval_packed gives
+    eval's code everywhere and eval's values to a few roundings amplified by at most
+    2^13 (double; float 2^6) where the lanes take the pose."""
+    world = WORLDS[world_key]()
+    if precision == "float":
+        world = float32_world(world)
+    lib = NfLibrary(world, precision)
+    packed = PackedEval(lib)
+    default = packed.Packed.in_dll(lib.lib, lib.names.prefix + "packed_default")
+    assert bytes(packed.packed()) == bytes(default)
+    tol = 1e-11 if precision == "double" else 1e-3
+    codes = set()
+    for q in sample(world, 60, seed=3, box=2.6):
+        code, out = packed.evaluate(q)
+        code_s, out_s = lib.evaluate(q)
+        assert code == code_s, q
+        codes.add(code)
+        if code == 0:
+            g, gs = np.array(out["grad"]), np.array(out_s["grad"])
+            assert np.linalg.norm(g - gs) <= tol * np.linalg.norm(gs), q
+            h, hs = np.array(out["hess"]), np.array(out_s["hess"])
+            assert np.linalg.norm(h - hs) <= tol * 100 * np.linalg.norm(hs), q
+    assert 0 in codes
