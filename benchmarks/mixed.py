@@ -7,7 +7,7 @@ mixed one replaces, of every five obstacles, four by a shape inscribed in the sa
 and a quadratic polynomial, in a box room (exponent 2) that holds the circular workspace.
 Both are timed through each world's fastest entry point, ``nf_eval_packed`` of the
 packed default parameters (the circles' and the shape groups' lanes; a C loop over the
-poses, :data:`_PACKED_BATCH`), on the same free-space poses, their passes interleaved.
+poses, ``packed_batch.c``), on the same free-space poses, their passes interleaved.
 ``scalar`` adds the same through ``nf_eval`` (the exact scalar pass alone, as the regions'
 batch evaluator calls it), reported beside it.
 """
@@ -60,38 +60,12 @@ def mixed_world(circles: World) -> World:
     )
 
 
-#: eval_packed over n poses, as critical_batch.c does with eval.
-_PACKED_BATCH = r"""
-#define NF_USE_GENERIC_NAMES
-#include NF_WORLD_HEADER
-
-int NF_API(packed_batch)(const nf_params *prm, int n, const double *poses, double *out,
-                         int *codes);
-
-int NF_API(packed_batch)(const nf_params *prm, int n, const double *poses, double *out,
-                         int *codes)
-{
-    static NF_API(packed) pk;
-    nf_eval_out o;
-    int k;
-    NF_API(pack)(prm, &pk);
-    for (k = 0; k < n; ++k) {
-        codes[k] = NF_API(eval_packed)(&pk, poses + 3 * k, &o);
-        out[4 * k] = o.grad_norm;
-        out[4 * k + 1] = o.hess[0];
-        out[4 * k + 2] = o.hess[1];
-        out[4 * k + 3] = o.hess[4];
-    }
-    return 0;
-}
-"""
-
-
 def _batch(world: World, packed: bool = True):
     from nfgen.runtime.bindings import NfLibrary
 
     if packed:
-        name, src = "packed_batch", _PACKED_BATCH
+        name = "packed_batch"
+        src = resources.files("nfgen.benchmarks").joinpath("packed_batch.c").read_text()
     else:
         name = "critical_batch"
         src = resources.files("nfgen.analysis").joinpath("c/critical_batch.c").read_text()
