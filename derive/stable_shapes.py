@@ -198,7 +198,7 @@ def inverse_root(sigma: sp.Symbol, p: int, bits: int, out: sp.Symbol):
     return locs
 
 
-def fast_block(key: str, role: str = "obstacle", bits: int = 53) -> Block:
+def fast_block(key: str, role: str = "obstacle", bits: int = 53, scalar: bool = False) -> Block:
     """The factor of an ellipse or box (of the box workspace for role "workspace") in
     PACKED: the same f, ..., f_yy, den as :func:`shape_block`, written for speed.
 
@@ -208,7 +208,9 @@ def fast_block(key: str, role: str = "obstacle", bits: int = 53) -> Block:
     sigma^(1/p) by products: no division, sqrt or pow, so that compilers vectorise the
     lanes (a libm call, even sqrt under the default -fmath-errno, stops them). The x, y
     derivatives are J^T (t_u, t_v) and J^T H_uv J. An ellipse (p = 1) needs no scaling:
-    t = u^2 + v^2. tests/test_shapes_fast.py checks the
+    t = u^2 + v^2. ``scalar`` (the exact scalar pass, which is not vectorised): for
+    p = 2, 4, 8 sigma^(1/p) by square roots and 1/sigma by a division instead, whose
+    dependency chain is shorter. tests/test_shapes_fast.py checks the
     outputs against :func:`shape_block`'s to 50 digits.
     """
     kx, ky, jux, juy, jvx, jvy, ab = PACKED
@@ -246,10 +248,17 @@ def fast_block(key: str, role: str = "obstacle", bits: int = 53) -> Block:
             (qu, u2 ** (p - 1)),  # U^(2p - 2)
             (qv, v2 ** (p - 1)),
             (sig, qu * u2 + qv * v2),
-            *inverse_root(sig, p, bits, yk),
-            (isig, yk**p),  # 1/sigma
-            (r, yk ** (p - 1)),  # sigma^(1/p - 1)
-            (rt, sig * r),  # sigma^(1/p)
+        ]
+        if scalar and p in (2, 4, 8):  # square roots: a shorter chain than Newton's
+            locs += [(rt, sig ** sp.Rational(1, p)), (isig, 1 / sig), (r, rt * isig)]
+        else:
+            locs += [
+                *inverse_root(sig, p, bits, yk),
+                (isig, yk**p),  # 1/sigma
+                (r, yk ** (p - 1)),  # sigma^(1/p - 1)
+                (rt, sig * r),  # sigma^(1/p)
+            ]
+        locs += [
             (au, qu * uu * isig),  # U^(2p - 1) / sigma
             (av, qv * vv * isig),
             (tt, m**2 * rt),
@@ -280,5 +289,5 @@ def fast_block(key: str, role: str = "obstacle", bits: int = 53) -> Block:
     locs = kept
     outs = tuple((n, e.xreplace(alias)) for n, e in outs)
     name = f"fast_{key}" if role == "obstacle" else f"fast_workspace_{key}"
-    name += f"_{bits}"
+    name += f"_{bits}" + ("_scalar" if scalar else "")
     return Block(name, tuple(locs), outs)

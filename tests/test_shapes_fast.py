@@ -44,8 +44,8 @@ def test_the_inverse_root_converges_to_below_the_precision_on_1_2(p, bits) -> No
     assert worst < mp.mpf(2) ** -(bits + 4), float(worst)
 
 
-def _fast_vs_shape(key: str, role: str, trials: int) -> float:
-    fast = fast_block(key, role).expanded()
+def _fast_vs_shape(key: str, role: str, trials: int, scalar: bool = False) -> float:
+    fast = fast_block(key, role, 53, scalar).expanded()
     ref = stable_shapes.shape_block(key, role).expanded()
     params = stable_shapes._params(role)
     subs = dict(zip(PACKED, stable_shapes.packed_values(role), strict=True))
@@ -68,16 +68,18 @@ def _fast_vs_shape(key: str, role: str, trials: int) -> float:
 
 
 @pytest.mark.parametrize(
-    ("key", "role"),
-    [("ellipse", "obstacle"), ("box2", "obstacle"), ("box3", "obstacle"), ("box4", "obstacle"),
-     ("box2", "workspace")],
+    ("key", "role", "scalar"),
+    [("ellipse", "obstacle", False), ("box2", "obstacle", False), ("box3", "obstacle", False),
+     ("box4", "obstacle", False), ("box2", "workspace", False), ("box4", "obstacle", True),
+     ("box2", "workspace", True)],
 )  # fmt: skip
-def test_fast_block_equals_shape_block_to_the_inverse_roots_error(key, role) -> None:
+def test_fast_block_equals_shape_block_to_the_inverse_roots_error(key, role, scalar) -> None:
     """f, its derivatives and den of the fast form minus shape_block's, relative to the
-    factor's size a b (t + 1), at 50 digits: 0 for an ellipse, the double root's < 1e-17
-    for the boxes (an exact error would show as 1e-3 or more)."""
-    worst = _fast_vs_shape(key, role, 3)
-    assert worst < (1e-40 if key == "ellipse" else 1e-16), worst
+    factor's size a b (t + 1), at 50 digits: 0 for an ellipse and the scalar pass's
+    square roots, the double Newton root's < 1e-16 for the lanes' boxes (an error in the
+    formulas would show as 1e-3 or more)."""
+    worst = _fast_vs_shape(key, role, 3, scalar)
+    assert worst < (1e-40 if key == "ellipse" or scalar else 1e-16), worst
 
 
 def test_packed_width_and_padding() -> None:

@@ -5,7 +5,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.c.jinja sha256:f14273f9ee578a6df4b6c786aafdb8f715edf263b18e26b25e616368e202df0a
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:86b8a1867518632b09bfe296f462e779776f14e3770da9ed2aeabab4f3a4b98a
+ *   derivation sha256:2c21629c181e80af5b1399f3c763e7e9bb1339f71e30fe75e57977f2ffb76757
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power

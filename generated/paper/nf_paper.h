@@ -8,7 +8,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.h.jinja sha256:bab14d14e9297ae3af8cf76110c6efa9b03df511f451634d00d6b6372943b8f1
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:86b8a1867518632b09bfe296f462e779776f14e3770da9ed2aeabab4f3a4b98a
+ *   derivation sha256:2c21629c181e80af5b1399f3c763e7e9bb1339f71e30fe75e57977f2ffb76757
  */
 #ifndef NF_PAPER_H
 #define NF_PAPER_H

@@ -114,12 +114,12 @@ def printed_shape_blocks(precision: Precision, keys: tuple[str, ...], workspace:
             continue
         # Ellipses and boxes: the fast block (stable_shapes.fast_block), from the public
         # struct in the exact passes and from the packed arrays in the lanes.
-        block = stable_shapes.fast_block(key, "obstacle", bits)
+        block = stable_shapes.fast_block(key, "obstacle", bits, scalar=True)
         src = {s: f"prm->FIELD[IDX][{i}]" for i, s in enumerate(SHAPE)}
         soa = {s: f"pk->FIELD_soa[{i}][IDX]" for i, s in enumerate(stable_shapes.PACKED)}
         pack_src = {s: f"prm->FIELD[i][{i}]" for i, s in enumerate(SHAPE)}
         pack_vals = stable_shapes.packed_values()
-        lanes1, lanes2, exports = _split_root(block)
+        lanes1, lanes2, exports = _split_root(stable_shapes.fast_block(key, "obstacle", bits))
         out["groups"][key] = {
             "p1": print_block(block, printer, "s", s_targets, real),
             "p2": print_block(_no_den(block), printer, "s", s_targets, real),
@@ -140,7 +140,7 @@ def printed_shape_blocks(precision: Precision, keys: tuple[str, ...], workspace:
             "soa_width": len(pack_vals),
         }
     if workspace != "circle":
-        block = stable_shapes.fast_block(workspace, "workspace", bits)
+        block = stable_shapes.fast_block(workspace, "workspace", bits, scalar=True)
         src = {WORKSPACE_BOX[0]: "prm->workspace[0]", WORKSPACE_BOX[1]: "prm->workspace[1]"}
         src |= {s: f"prm->workspace_box[{i}]" for i, s in enumerate(WORKSPACE_BOX[2:])}
         out["workspace_box"] = {
