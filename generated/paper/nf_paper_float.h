@@ -6,9 +6,9 @@
  *
  * Provenance
  *   nfgen 0.1.0, SymPy 1.14.0
- *   template nf.h.jinja sha256:bab14d14e9297ae3af8cf76110c6efa9b03df511f451634d00d6b6372943b8f1
+ *   template nf.h.jinja sha256:d7f9ef4a4f38b201c35727042c84cb4314d1e1b8534cd2725352ee129570a354
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:2c21629c181e80af5b1399f3c763e7e9bb1339f71e30fe75e57977f2ffb76757
+ *   derivation sha256:a63430c9106da9fa0b0bcfb8f020b3bb2d2363d25627fc1cc8f8701890189a3b
  */
 #ifndef NF_PAPER_FLOAT_H
 #define NF_PAPER_FLOAT_H
@@ -131,6 +131,7 @@ int nf_paper_float_params_check(const nf_paper_float_params *prm);
 typedef float nf_real;
 typedef nf_paper_float_params nf_params;
 typedef nf_paper_float_eval_out nf_eval_out;
+typedef nf_paper_float_packed nf_packed;
 #define NF_API(name) nf_paper_float_##name
 #define NF_N_OBSTACLES NF_PAPER_FLOAT_N_OBSTACLES
 #define NF_IS_FLOAT 1

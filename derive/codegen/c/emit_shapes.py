@@ -14,7 +14,7 @@ import sympy as sp
 from nfgen.derive import stable, stable_shapes
 from nfgen.derive.codegen.blocks import full_blocks, shape_blocks
 from nfgen.derive.codegen.c.printer import NfCPrinter, Precision
-from nfgen.derive.symbols import SHAPE, WORKSPACE_BOX, coefficient_symbols, key_degree
+from nfgen.derive.symbols import SHAPE, WORKSPACE_BOX, key_degree, polynomial_parameters
 
 
 def _unpack(block: stable.Block, sources: dict[sp.Symbol, str], real: str) -> list[str]:
@@ -97,7 +97,7 @@ def printed_shape_blocks(precision: Precision, keys: tuple[str, ...], workspace:
     for key in keys:
         if key.startswith("polynomial"):  # plain values p_*, refined in C if ill-conditioned
             block = blocks[key]
-            syms = coefficient_symbols(0, key_degree(key))
+            syms = polynomial_parameters(key_degree(key))
             src = {s: f"prm->FIELD[IDX][{i}]" for i, s in enumerate(syms)}
             soa = {s: f"pk->FIELD_soa[{i}][IDX]" for i, s in enumerate(syms)}
             poly = print_block(block, printer, "s", {n: f"const {real} p_{n}" for n in names}, real)
@@ -106,7 +106,7 @@ def printed_shape_blocks(precision: Precision, keys: tuple[str, ...], workspace:
                 "lanes2_unpack": _unpack(block, soa, real),
                 "poly": poly,
                 "pack": [f"pk->FIELD_soa[{i}][i] = prm->FIELD[i][{i}];" for i in range(len(syms))],
-                "pad": [1] + [0] * (len(syms) - 1),
+                "pad": [0, 0, 1] + [0] * (len(syms) - 3),  # centre 0, c'_00 = 1
                 "lanes1": None,
                 "exports": (),
                 "soa_width": len(syms),
