@@ -3,9 +3,9 @@
  * World "paper", 4 obstacle(s), double precision.
  * Provenance
  *   nfgen 0.1.0, SymPy 1.14.0
- *   template nf.c.jinja sha256:f9ce94d7517a327640beb45f567a98da732e87e7646b3e4c7ad9750513893ba9
+ *   template nf.c.jinja sha256:5b122f2b640580ca73a8eaff0b4afa3ab4821245973e4a6f1eef719399522cb5
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:ed920117de1b2312392cb8ddab6ca96b14e2da0e0b54284191da5a39258164c0
+ *   derivation sha256:a63430c9106da9fa0b0bcfb8f020b3bb2d2363d25627fc1cc8f8701890189a3b
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power

@@ -6,9 +6,9 @@
  *
  * Provenance
  *   nfgen 0.1.0, SymPy 1.14.0
- *   template nf.h.jinja sha256:a64fe267da2b2905e22b53e8118eebe123f2c3f0a74e31779db7ce2386cd40e0
+ *   template nf.h.jinja sha256:d7f9ef4a4f38b201c35727042c84cb4314d1e1b8534cd2725352ee129570a354
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:ed920117de1b2312392cb8ddab6ca96b14e2da0e0b54284191da5a39258164c0
+ *   derivation sha256:a63430c9106da9fa0b0bcfb8f020b3bb2d2363d25627fc1cc8f8701890189a3b
  */
 #ifndef NF_PAPER_FLOAT_H
 #define NF_PAPER_FLOAT_H
