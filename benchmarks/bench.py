@@ -1,8 +1,10 @@
 """``nfgen bench``: nfgen's generated C beside CasADi's C and a hand-written loop.
 
-For each N: one world (the given world if it has N obstacles, else a synthetic lattice
-world of N obstacles in a 1.5 m workspace - small enough that CasADi's plain product of
-obstacle functions stays finite), 1000 random free-space poses, and one shared library
+For each N: one world (the given world if it has N obstacles, all of them circles in a
+circular workspace - the hand-written loops and the CasADi baseline know no other shape;
+else a synthetic lattice world of N obstacles in a 1.5 m workspace - small enough that
+CasADi's plain product of obstacle functions stays finite; shaped worlds are timed in
+benchmarks/mixed.py), 1000 random free-space poses, and one shared library
 holding every backend's evaluation (control u, grad V and H(V) per pose). Every
 backend is checked against the 50-digit reference before anything is timed
 (benchmarks/agreement.py); then passes over the poses are timed in C, interleaved across
@@ -60,7 +62,7 @@ WORKSPACE_RADIUS = 1.5
 
 def bench_world(base: World, n: int) -> World:
     """The world timed for N obstacles (see the module docstring)."""
-    if n == base.n_obstacles:
+    if n == base.n_obstacles and circles_only(base):
         return replace(base, name="bench")
     text = world_toml(
         lattice_obstacles(n, seed=n, workspace_radius=WORKSPACE_RADIUS),
@@ -68,6 +70,11 @@ def bench_world(base: World, n: int) -> World:
         gains=base.gains.__dict__,
     )
     return parse_world(text.encode(), source=f"bench-{n}.toml", name="bench")
+
+
+def circles_only(world: World) -> bool:
+    """Whether the hand-written loops and the CasADi baseline can evaluate ``world``."""
+    return world.workspace.kind == "circle" and all(o.kind == "circle" for o in world.obstacles)
 
 
 def _src(name: str) -> str:

@@ -38,3 +38,21 @@ def test_text_states_the_ratio_and_the_target() -> None:
     row |= {"scalar_circles_ns": 500.0, "scalar_mixed_ns": 2000.0, "scalar_ratio": 4.0}
     assert "scalar eval: circles 500 ns, mixed 2000 ns: ratio 4.00" in text(row)
     assert "not timed: why" in text({"n": 64, "kinds": ["box"], "skipped": "why"})
+
+
+def test_a_shaped_world_is_not_timed_as_its_own_circles() -> None:
+    """The hand-written loops and the CasADi baseline know circles only: for a shaped world
+    of N obstacles the main table times the lattice world of N circles, not the shapes
+    read as circles."""
+    from importlib import resources
+
+    from nfgen.benchmarks.bench import circles_only
+    from nfgen.world import parse_world
+
+    room_file = resources.files("nfgen.worlds").joinpath("room.toml")
+    room = parse_world(room_file.read_bytes(), source="room.toml")
+    assert not circles_only(room)
+    timed = bench_world(room, room.n_obstacles)
+    assert circles_only(timed) and timed.gains == room.gains
+    paper = default_world()
+    assert bench_world(paper, paper.n_obstacles).obstacles == paper.obstacles

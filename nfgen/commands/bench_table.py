@@ -129,7 +129,9 @@ def bench_text(results: dict, passes: int, payload: dict, world: str = "") -> st
         parts.append(
             Text(
                 f"nfgen bench, world {world}: its gains everywhere, its obstacles where N is "
-                "its number of obstacles, a synthetic lattice world elsewhere"
+                "its number of obstacles and they are circles (the hand-written loops know "
+                "no other shape), a synthetic lattice world elsewhere; shapes: the "
+                "mixed-shape section"
             )
         )
     if timed:
