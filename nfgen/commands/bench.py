@@ -9,7 +9,8 @@ from nfgen.cli import add_world_argument, emit, load_world
 from nfgen.errors import UsageError
 
 STEP_LEGEND = (
-    "N: number of obstacles (the world's own if it has N, else a synthetic lattice world). "
+    "N: number of obstacles (the world's own if it has N, all circles; else a synthetic "
+    "lattice world). "
     "Times: ns per controller step (u, grad V, H(V) at one pose), median over the passes "
     "of 1000 poses, the range is min-max over the passes; nfgen C: generated double; "
     "CasADi C: CasADi's generated C of the same model; hand: a "
