@@ -151,6 +151,36 @@ static inline int fz_eval_all_zero(const nf_eval_out *o)
     return ok;
 }
 
+/* eval_packed (the vectorised loop, what the simulator steps through) of pack(p) at q: the
+ * invariants of eval's outputs, and eval's verdict (code) up to the one place where the
+ * two passes may differ, the product's range (OK against ERR_NONFINITE: the lanes group
+ * the factors differently). */
+static inline void fz_check_packed(const nf_params *p, const nf_real *q, int pcheck, int code)
+{
+    static nf_packed pk; /* large; the targets are single-threaded */
+    nf_eval_out o;
+    const int pose_finite = fz_finite(q[0]) && fz_finite(q[1]) && fz_finite(q[2]);
+    int c;
+    NF_API(pack)(p, &pk);
+    memset(&o, 0xA5, sizeof o);
+    c = NF_API(eval_packed)(&pk, q, &o);
+    FZ_CHECK(c == code || ((c == NF_OK || c == NF_ERR_NONFINITE)
+                 && (code == NF_OK || code == NF_ERR_NONFINITE)), p, q, c);
+    FZ_CHECK((c == NF_ERR_INPUT) == !pose_finite, p, q, c);
+    FZ_CHECK(c != NF_ERR_PARAMS || pcheck != NF_OK, p, q, c);
+    if (c == NF_OK) {
+        FZ_CHECK(fz_eval_all_finite(&o), p, q, c);
+        FZ_CHECK(o.hess[1] == o.hess[3] && o.hess[2] == o.hess[6] && o.hess[5] == o.hess[7],
+            p, q, c);
+        FZ_CHECK(o.grad_norm >= FZ_R(0.0), p, q, c);
+        if (fz_strict() >= 1 && pcheck == NF_OK && (fz_strict() > 1 || fz_physical(p, q))) {
+            FZ_CHECK(o.V >= FZ_R(0.0) && o.V <= FZ_R(1.0), p, q, c);
+        }
+    } else {
+        FZ_CHECK(fz_eval_all_zero(&o), p, q, c);
+    }
+}
+
 /* Evaluate at q (params in caller memory of exactly sizeof(nf_params) bytes) and check
  * every eval invariant; pcheck is nf_params_check(p). Returns the code. */
 static inline int fz_check_eval(const nf_params *p, const nf_real *q, int pcheck, nf_eval_out *out)
@@ -204,6 +234,7 @@ static inline int fz_check_eval(const nf_params *p, const nf_real *q, int pcheck
     memset(&again, 0x5A, sizeof again);
     FZ_CHECK(nf_eval(p, q, &again) == code, p, q, code);
     FZ_CHECK(memcmp(&again, out, sizeof again) == 0, p, q, code);
+    fz_check_packed(p, q, pcheck, code);
     return code;
 }
 
