@@ -297,12 +297,10 @@ def parse_polynomial(text: str) -> Poly:
     return _Parser(text).parse()
 
 
-def polynomial_terms(text: str) -> tuple[tuple[int, int, float], ...]:
-    """``text`` parsed and expanded, each coefficient rounded to the nearest double:
-    the :attr:`nfgen.world.Polynomial.terms` (sorted by degree, then by i descending)."""
-    exact = parse_polynomial(text)
-    if _degree(exact) == 0:
-        raise PolynomialError("beta is a constant: it needs x or y", 1)
+def _rounded(exact: dict[tuple[int, int], Fraction], monomial: str) -> tuple:
+    """Exact coefficients rounded each to the nearest double, sorted by degree, then by i
+    descending, zeros left out; one beyond the double range is refused, naming its
+    ``monomial`` (a format string of i and j)."""
     out = []
     for (i, j), c in sorted(exact.items(), key=lambda kv: (sum(kv[0]), -kv[0][0])):
         try:
@@ -310,9 +308,20 @@ def polynomial_terms(text: str) -> tuple[tuple[int, int, float], ...]:
         except OverflowError:
             value = math.inf
         if not math.isfinite(value):
-            raise PolynomialError(f"the coefficient of x^{i} y^{j} exceeds the double range", 1)
+            name = monomial.format(i=i, j=j)
+            raise PolynomialError(f"the coefficient of {name} exceeds the double range", 1)
         if value != 0.0:
             out.append((i, j, value))
+    return tuple(out)
+
+
+def polynomial_terms(text: str) -> tuple[tuple[int, int, float], ...]:
+    """``text`` parsed and expanded, each coefficient rounded to the nearest double:
+    the :attr:`nfgen.world.Polynomial.terms` (sorted by degree, then by i descending)."""
+    exact = parse_polynomial(text)
+    if _degree(exact) == 0:
+        raise PolynomialError("beta is a constant: it needs x or y", 1)
+    out = _rounded(exact, "x^{i} y^{j}")
     if not out or max(i + j for i, j, _ in out) == 0:
         raise PolynomialError("beta is a constant after rounding: it needs x or y", 1)
     return tuple(out)
@@ -344,17 +353,4 @@ def centred_terms(terms, center: tuple[float, float]) -> tuple[tuple[int, int, f
     coefficients left out. Near the obstacle |d| is small, so the centred sums do not
     cancel the large terms that absolute coordinates far from the origin carry. Raises
     :class:`PolynomialError` if a centred coefficient exceeds the double range."""
-    exact = shifted_terms(terms, center)
-    out = []
-    for (i, j), c in sorted(exact.items(), key=lambda kv: (sum(kv[0]), -kv[0][0])):
-        try:
-            value = float(c)  # Fraction -> float is correctly rounded
-        except OverflowError:
-            value = math.inf
-        if not math.isfinite(value):
-            raise PolynomialError(
-                f"the coefficient of d_x^{i} d_y^{j} about the center exceeds the double range", 1
-            )
-        if value != 0.0:
-            out.append((i, j, value))
-    return tuple(out)
+    return _rounded(shifted_terms(terms, center), "d_x^{i} d_y^{j} about the center")
