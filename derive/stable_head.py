@@ -6,7 +6,6 @@ controls (eqs. 7-10, 31). The obstacle factors and the loop live in :mod:`stable
 from __future__ import annotations
 
 import sympy as sp
-from sympy.codegen.cfunctions import log1p
 
 from nfgen.derive import nf
 from nfgen.derive.stable import (
@@ -83,7 +82,11 @@ def head_block() -> Block:
     inv = let("inv", 1 / (1 + e))
     s = let("s", sp.Piecewise((1, t_big), (e, True)) * inv)  # C^kappa / D
     q = let("q", sp.Piecewise((e, t_big), (1, True)) * inv)  # beta / D
-    ld = let("ld", m + log1p(e))  # log D
+    # log D = m + log(1 + e), e in [0, 1]: log of the rounded 1 + e, not log1p. W and R/D
+    # depend on log D through exp(-log D / kappa) and exp(lR - log D), whose relative
+    # errors are the absolute error of log D: rounding 1 + e adds at most half an ulp
+    # of 1 to it, as much as m itself carries, and logf is cheaper than log1pf.
+    ld = let("ld", m + sp.log(1 + e))
     # R / D: q itself when there is no nearest factor (f_k = 1); else q / f_k, which is
     # as accurate as q and f_k (exp(lR - ld) would carry the rounding of two large
     # logarithms), unless q is so small that it may have lost digits to underflow.

@@ -5,7 +5,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.c.jinja sha256:5b122f2b640580ca73a8eaff0b4afa3ab4821245973e4a6f1eef719399522cb5
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:a63430c9106da9fa0b0bcfb8f020b3bb2d2363d25627fc1cc8f8701890189a3b
+ *   derivation sha256:004185a8fd86656a061f32ebff4636b4788a15249526243765a19de7312fe42a
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power
@@ -758,7 +758,7 @@ static int nf_eval_core(const nf_paper_float_params *prm, const float *o_x,
         const float inv = 1.0f/(e + 1.0f);
         const float s = inv*((t_big) ? (1.0f) : (e));
         const float q = inv*((t_big) ? (e) : (1.0f));
-        const float ld = m + log1pf(e);
+        const float ld = m + logf(e + 1.0f);
         const float qR = ((near == 0.0f) ? (q) : (((q > 8.6736174e-19f) ? (q/k_f) : (expf(lR - ld)))));
         const float w = expf(-ld*rk);
         const float gb_x = qR*(S_x*k_f + k_f_x);
