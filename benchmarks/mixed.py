@@ -9,7 +9,8 @@ Both are timed through each world's fastest entry point, ``nf_eval_packed`` of t
 packed default parameters (the circles' and the shape groups' lanes; a C loop over the
 poses, ``packed_batch.c``), on the same free-space poses, their passes interleaved.
 ``scalar`` adds the same through ``nf_eval`` (the exact scalar pass alone, as the regions'
-batch evaluator calls it), reported beside it.
+batch evaluator calls it), and ``float`` the float build's ``eval_packed`` (the robot's
+precision; poses rounded to float one at a time), reported beside it.
 """
 
 from __future__ import annotations
@@ -60,7 +61,7 @@ def mixed_world(circles: World) -> World:
     )
 
 
-def _batch(world: World, packed: bool = True):
+def _batch(world: World, packed: bool = True, precision: str = "double"):
     from nfgen.runtime.bindings import NfLibrary
 
     if packed:
@@ -69,7 +70,7 @@ def _batch(world: World, packed: bool = True):
     else:
         name = "critical_batch"
         src = resources.files("nfgen.analysis").joinpath("c/critical_batch.c").read_text()
-    lib = NfLibrary(world, "double", extra_sources=((f"nfgen_{name}.c", src),))
+    lib = NfLibrary(world, precision, extra_sources=((f"nfgen_{name}.c", src),))
     fn = getattr(lib.lib, lib.names.prefix + name)
     dptr = ctypes.POINTER(ctypes.c_double)
     fn.argtypes = [ctypes.POINTER(lib.Params), ctypes.c_int, dptr, dptr,
@@ -101,6 +102,8 @@ def measure(base: World, n: int = 64, passes: int = 31, poses: int = 1000) -> di
             "mixed": _batch(mixed),
             "circles_scalar": _batch(circles, packed=False),
             "mixed_scalar": _batch(mixed, packed=False),
+            "circles_float": _batch(circles, precision="float"),
+            "mixed_float": _batch(mixed, precision="float"),
         }
     except Exception as exc:  # e.g. no shapes in the generated code yet (#11)
         return out | {"skipped": f"{type(exc).__name__}: {exc}"[:200]}
@@ -113,16 +116,22 @@ def measure(base: World, n: int = 64, passes: int = 31, poses: int = 1000) -> di
     pts = np.ascontiguousarray(pts[keep])  # free in both worlds (the shapes are inside)
     res = np.empty((pts.shape[0], 4))
     codes = np.empty(pts.shape[0], dtype=np.intc)
-    times = {k: np.zeros(passes) for k in runs}
+    fcodes = np.zeros(pts.shape[0], dtype=np.intc)
     for k, fn in runs.items():
         fn(pts, res, codes)  # warm up
-        if codes.any():
+        if not k.endswith("_float") and codes.any():
             return out | {"skipped": f"{k}: the generated code refused a free-space pose"}
+        fcodes |= codes if k.endswith("_float") else 0
+    # The float runs time the poses both float builds accept: rounding to float may move a
+    # pose within ~1e-7 of a boundary out of the free space (docs/numerics.md).
+    fpts = np.ascontiguousarray(pts[fcodes == 0])
+    times = {k: np.zeros(passes) for k in runs}
     for p in range(passes):
         for k, fn in runs.items():
+            q = fpts if k.endswith("_float") else pts
             t = time.perf_counter()
-            fn(pts, res, codes)
-            times[k][p] = (time.perf_counter() - t) / pts.shape[0] * 1e9
+            fn(q, res, codes)
+            times[k][p] = (time.perf_counter() - t) / q.shape[0] * 1e9
     med = {k: float(np.median(v)) for k, v in times.items()}
     ratio = med["mixed"] / med["circles"]
     return out | {
@@ -133,6 +142,10 @@ def measure(base: World, n: int = 64, passes: int = 31, poses: int = 1000) -> di
         "scalar_circles_ns": med["circles_scalar"],
         "scalar_mixed_ns": med["mixed_scalar"],
         "scalar_ratio": med["mixed_scalar"] / med["circles_scalar"],
+        "float_circles_ns": med["circles_float"],
+        "float_mixed_ns": med["mixed_float"],
+        "float_ratio": med["mixed_float"] / med["circles_float"],
+        "float_poses": int(fpts.shape[0]),
         "within_target": ratio <= TARGET_RATIO,
         "poses": int(pts.shape[0]),
         "passes": passes,
@@ -153,6 +166,13 @@ def text(row: dict) -> str:
             f"  scalar eval: circles {row['scalar_circles_ns']:.0f} ns, mixed "
             + f"{row['scalar_mixed_ns']:.0f} ns: ratio {row['scalar_ratio']:.2f}\n"
             if "scalar_ratio" in row
+            else ""
+        )
+        + (
+            f"  float eval_packed: circles {row['float_circles_ns']:.0f} ns, mixed "
+            + f"{row['float_mixed_ns']:.0f} ns: ratio {row['float_ratio']:.2f} "
+            + f"({row['float_poses']} poses)\n"
+            if "float_ratio" in row
             else ""
         )
     )

@@ -37,6 +37,10 @@ def test_text_states_the_ratio_and_the_target() -> None:
     assert "eval_packed" in text(row) and "scalar eval" not in text(row)
     row |= {"scalar_circles_ns": 500.0, "scalar_mixed_ns": 2000.0, "scalar_ratio": 4.0}
     assert "scalar eval: circles 500 ns, mixed 2000 ns: ratio 4.00" in text(row)
+    assert "float eval_packed" not in text(row)
+    row |= {"float_circles_ns": 400.0, "float_mixed_ns": 900.0, "float_ratio": 2.25,
+            "float_poses": 9}  # fmt: skip
+    assert "float eval_packed: circles 400 ns, mixed 900 ns: ratio 2.25 (9 poses)" in text(row)
     assert "not timed: why" in text({"n": 64, "kinds": ["box"], "skipped": "why"})
 
 
