@@ -44,14 +44,31 @@ def test_the_inverse_root_converges_to_below_the_precision_on_1_2(p, bits) -> No
     assert worst < mp.mpf(2) ** -(bits + 4), float(worst)
 
 
+def _mp_evaluator(block: stable_shapes.Block, args: list, pre: tuple = ()):
+    """The block's outputs at 50 digits, its locals evaluated one after the other (each
+    lambdified alone): lambdify of the expanded outputs printed the shared locals once per
+    use and took ~20 s per box."""
+    steps, known = [], list(args)
+    for sym, e in (*pre, *block.locals):
+        steps.append(sp.lambdify(known, e, "mpmath"))
+        known.append(sym)
+    outs = {n: sp.lambdify(known, e, "mpmath") for n, e in block.outputs}
+
+    def run(*vals) -> dict:
+        env = list(vals)
+        for fn in steps:
+            env.append(fn(*env))
+        return {n: fn(*env) for n, fn in outs.items()}
+
+    return run
+
+
 def _fast_vs_shape(key: str, role: str, trials: int, scalar: bool = False) -> float:
-    fast = fast_block(key, role, 53, scalar).expanded()
-    ref = stable_shapes.shape_block(key, role).expanded()
     params = stable_shapes._params(role)
-    subs = dict(zip(PACKED, stable_shapes.packed_values(role), strict=True))
     args = [*params, x, y]
-    f_fast = {n: sp.lambdify(args, e.xreplace(subs), "mpmath") for n, e in fast.items()}
-    f_ref = {n: sp.lambdify(args, e, "mpmath") for n, e in ref.items()}
+    packed = tuple(zip(PACKED, stable_shapes.packed_values(role), strict=True))
+    f_fast = _mp_evaluator(fast_block(key, role, 53, scalar), args, packed)
+    f_ref = _mp_evaluator(stable_shapes.shape_block(key, role), args)
     rng = random.Random(5)
     mp.mp.dps = 50
     worst = 0.0
@@ -61,9 +78,10 @@ def _fast_vs_shape(key: str, role: str, trials: int, scalar: bool = False) -> fl
         cx, cy = mp.mpf(rng.uniform(-1, 1)), mp.mpf(rng.uniform(-1, 1))
         px, py = mp.mpf(rng.uniform(-3, 3)), mp.mpf(rng.uniform(-3, 3))
         vals = (cx, cy, mp.cos(ang), mp.sin(ang), a, b, px, py)
-        scale = abs(f_ref["den"](*vals))  # the factor's size: a b (t + 1)
-        for n in fast:
-            worst = max(worst, float(abs(f_fast[n](*vals) - f_ref[n](*vals)) / scale))
+        got, want = f_fast(*vals), f_ref(*vals)
+        scale = abs(want["den"])  # the factor's size: a b (t + 1)
+        for n in got:
+            worst = max(worst, float(abs(got[n] - want[n]) / scale))
     return worst
 
 
@@ -78,7 +96,7 @@ def test_fast_block_equals_shape_block_to_the_inverse_roots_error(key, role, sca
     factor's size a b (t + 1), at 50 digits: 0 for an ellipse and the scalar pass's
     square roots, the double Newton root's < 1e-16 for the lanes' boxes (an error in the
     formulas would show as 1e-3 or more)."""
-    worst = _fast_vs_shape(key, role, 3, scalar)
+    worst = _fast_vs_shape(key, role, 40, scalar)
     assert worst < (1e-40 if key == "ellipse" or scalar else 1e-16), worst
 
 
