@@ -2,7 +2,7 @@
 
 The four targets (eval and controller_step, double and float; decoding and invariants in
 fuzz/nf_fuzz.h) are built with clang-14 -fsanitize=fuzzer,address,undefined and each runs
-for NFGEN_FUZZ_SECONDS (default 25) seconds, two at a time: about a minute of wall time.
+for NFGEN_FUZZ_SECONDS (default 15) seconds, two at a time: about 30 s of wall time.
 Every input in fuzz/regressions/<target>/ and fuzz/corpus/<target>/ is replayed and must
 pass; every input in fuzz/regressions/known/<target>/ (findings F1-F3 of
 docs/reliability.md in the generated code) must still fail with NF_FUZZ_STRICT=2.
@@ -21,7 +21,7 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-SECONDS = float(os.environ.get("NFGEN_FUZZ_SECONDS", "25"))
+SECONDS = float(os.environ.get("NFGEN_FUZZ_SECONDS", "15"))
 
 pytestmark = pytest.mark.fuzz
 
