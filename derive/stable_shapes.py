@@ -4,7 +4,7 @@ Each block outputs f, f_x, f_y, f_xx, f_xy, f_yy and ``den``, the normaliser of 
 nearness test f/den, like :func:`stable.factor_block` for circles; the loop, the fold
 and the head are shared. The derivatives are SymPy's, taken from :mod:`nf`:
 
-- ellipse: a b ((d_x/a)^2 + (d_y/b)^2 - 1), a polynomial; den = (b/a) d_x^2 + (a/b) d_y^2 + a b.
+- ellipse: a b ((d_x/a)^2 + (d_y/b)^2 - 1), a polynomial; den = |b/a| d_x^2 + |a/b| d_y^2 + |a b|.
 - box of exponent p >= 2 (and the box workspace, its negative): a b (t - 1) with
   t = (u^(2p) + v^(2p))^(1/p), u = d_x/a, v = d_y/b. The plain s = u^(2p) + v^(2p)
   overflows in float (p = 8, |u| = 1000: 1e48) and s^(1/p - 1) is infinite at s = 0 (the
@@ -15,7 +15,7 @@ and the head are shared. The derivatives are SymPy's, taken from :mod:`nf`:
   proves them equal to SymPy's derivatives of the plain form. At m = 0 (the centre) U = 1,
   V = 0 is taken: t is C^1 there but not C^2 for p >= 2 (t_uu = 2 along the u axis,
   p 2^(1/p) along the diagonal); the value returned is the limit along the u axis.
-  den = a b (t + 1).
+  den = |a b| (t + 1).
 - polynomial of degree D: sum c'_ij e_x^i e_y^j in the offsets e = r - centre from the
   obstacle's ``center``, c'_ij the world's polynomial re-expanded exactly about it and
   rounded once (``Polynomial.centred``): in absolute x, y a polynomial far from the origin
@@ -53,7 +53,9 @@ def ellipse_block() -> Block:
     f = sp.expand(f)
     vals = _factor_derivatives(f, ex, ey)
     dx, dy = c * ex + s * ey, -s * ex + c * ey
-    den = (b / a) * dx**2 + (a / b) * dy**2 + a * b
+    # |.|: den >= 0 even for half-axes params_check refuses (< 0, -inf), so that f >= NEAR den
+    # implies f >= 0 in every pass (a fuzz finding, docs/reliability.md F5).
+    den = sp.Abs(b / a) * dx**2 + sp.Abs(a / b) * dy**2 + sp.Abs(a * b)
     return Block(
         "ellipse",
         ((ex, x - cx), (ey, y - cy)),
@@ -118,7 +120,7 @@ def box_block(p: int, role: str = "obstacle") -> Block:
     fxx = k * (t["t_uu"] * ux**2 + 2 * t["t_uv"] * ux * vx + t["t_vv"] * vx**2)
     fxy = k * (t["t_uu"] * ux * uy + t["t_uv"] * (ux * vy + uy * vx) + t["t_vv"] * vx * vy)
     fyy = k * (t["t_uu"] * uy**2 + 2 * t["t_uv"] * uy * vy + t["t_vv"] * vy**2)
-    den = a * b * (t["t"] + 1)
+    den = sp.Abs(a * b) * (t["t"] + 1)  # >= 0: see ellipse_block
     name = f"box{p}" if role == "obstacle" else f"workspace_box{p}"
     outs = (*zip(FACTOR_NAMES, (f, fx, fy, fxx, fxy, fyy), strict=True), ("den", den))
     return Block(name, tuple(locs), outs)
@@ -283,7 +285,7 @@ def fast_block(key: str, role: str = "obstacle", bits: int = 53, scalar: bool = 
     fxx = k * (jux**2 * tuu + 2 * jux * jvx * tuv + jvx**2 * tvv)
     fxy = k * (jux * juy * tuu + (jux * jvy + juy * jvx) * tuv + jvx * jvy * tvv)
     fyy = k * (juy**2 * tuu + 2 * juy * jvy * tuv + jvy**2 * tvv)
-    den = ab * (t + 1)
+    den = sp.Abs(ab) * (t + 1)  # >= 0: see ellipse_block
     outs = (*zip(FACTOR_NAMES, (f, fx, fy, fxx, fxy, fyy), strict=True), ("den", den))
     # A local that is a bare symbol (y^(p - 1) for p = 2) is substituted, not printed.
     alias: dict[sp.Symbol, sp.Expr] = {}

@@ -5,6 +5,8 @@ and eval_packed deciding as eval on a mixed world in both precisions."""
 
 from __future__ import annotations
 
+import ctypes
+import math
 import random
 
 import mpmath as mp
@@ -146,3 +148,42 @@ def test_packed_default_is_pack_of_the_default_and_eval_packed_agrees_with_eval(
             h, hs = np.array(out["hess"]), np.array(out_s["hess"])
             assert np.linalg.norm(h - hs) <= tol * 100 * np.linalg.norm(hs), q
     assert 0 in codes
+
+
+def _room():
+    from importlib import resources
+
+    from nfgen.world import parse_world
+
+    text = resources.files("nfgen.worlds").joinpath("room.toml").read_bytes()
+    return parse_world(text, source="room.toml")
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+@pytest.mark.parametrize(
+    ("field", "index", "value"),
+    [("workspace_box", 3, -math.inf), ("workspace_box", 3, -2.0), ("ellipse", 5, -0.3),
+     ("box4", 4, -math.inf)],
+)  # fmt: skip
+def test_eval_packed_decides_as_eval_with_half_axes_params_check_refuses(
+    precision, field, index, value
+) -> None:
+    """A half-axis < 0 or -inf (params_check: ERR_PARAM_*): the fast pass's nearness test
+    f >= NEAR den held for a negative f where den < 0, so that eval_packed returned
+    ERR_NONFINITE where eval said ERR_OUTSIDE (fuzz finding F11 on the room world,
+    docs/reliability.md); den has |a b| since. Both must give the same code."""
+    room = _room()
+    lib = NfLibrary(room, precision)
+    packed = PackedEval(lib)
+    p = lib.params()
+    row = getattr(p, field) if field == "workspace_box" else getattr(p, field)[0]
+    row[index] = value
+    check = getattr(lib.lib, lib.names.prefix + "params_check")
+    assert check(ctypes.byref(p)) != 0
+    rng = np.random.default_rng(11)
+    pts = [(2.0, 2.0, 0.0), (0.4, 0.8, 0.0)] + [
+        (float(a), float(b), 0.0) for a, b in rng.uniform(-3.5, 3.5, (200, 2))
+    ]
+    codes = [(lib.evaluate(q, p)[0], packed.evaluate(q, p)[0]) for q in pts]
+    assert all(a == b or {a, b} <= {0, 4} for a, b in codes), codes
+    assert any(a == 3 for a, _ in codes)  # the cases reach the outside verdict
