@@ -21,12 +21,21 @@ static inline int fz_exact_diff(nf_real a, nf_real b, nf_real *d)
     return (a - (t - bb)) - (b + bb) == FZ_R(0.0);
 }
 
+#ifdef NF_SHAPE_FIELDS
+/* A box workspace (kind 2 of NF_SHAPE_FIELDS): workspace[2] is then hypot(a, b), a size
+ * scale, not a radius of its boundary. */
+#define FZ_KIND_IS_WS_BOX(field, rows, width, kind) || (kind) == 2
+#define FZ_WS_IS_BOX (0 NF_SHAPE_FIELDS(FZ_KIND_IS_WS_BOX))
+#else
+#define FZ_WS_IS_BOX 0
+#endif
+
 /* q exactly on a circle of the world: an axis point whose offset from the centre is
  * the radius exactly (the obstacle or workspace function is then exactly zero). */
 static inline int fz_on_boundary(const nf_params *p, const nf_real *q)
 {
     int i;
-    for (i = -1; i < NF_N_OBSTACLES; ++i) {
+    for (i = FZ_WS_IS_BOX ? 0 : -1; i < NF_N_OBSTACLES; ++i) {
         const nf_real *c = i < 0 ? p->workspace : p->obstacle[i];
         nf_real dx, dy;
         if (fz_exact_diff(q[0], c[0], &dx) && fz_exact_diff(q[1], c[1], &dy)
@@ -94,6 +103,42 @@ static inline double fz_log_cbeta_goal(const nf_params *p)
  * beta-scale row of docs/numerics.md: c beta(goal) >= e^(-14 kappa), so that V rises from 0
  * at the goal over a distance the precision resolves (found by the campaign: ln c = -FLT_MAX
  * makes V a step, 0 at the goal and 1 at 1e-45 m, where C underflows). */
+#ifdef NF_SHAPE_FIELDS
+/* A shaped world's geometry as generated: goal position, workspace, circles and every
+ * shape parameter equal to the defaults. params_check does not re-check that shapes are
+ * disjoint from each other and from the circles, inside the room and away from the goal
+ * (docs/numerics.md: the world validation certified the defaults by interval arithmetic),
+ * so with any of these edited the world may be one where a pose lies on two boundaries
+ * at once, and ERR_NONFINITE is a right answer there (docs/reliability.md, F5). */
+static inline int fz_default_geometry(const nf_params *p)
+{
+    const nf_params *d = &nf_params_default;
+    int i, k;
+    if (!(p->goal[0] == d->goal[0] && p->goal[1] == d->goal[1])) {
+        return 0;
+    }
+    for (k = 0; k < 3; ++k) {
+        if (!(p->workspace[k] == d->workspace[k])) {
+            return 0;
+        }
+    }
+    for (i = 0; i < NF_N_OBSTACLES; ++i) {
+        for (k = 0; k < 3; ++k) {
+            if (!(p->obstacle[i][k] == d->obstacle[i][k])) {
+                return 0;
+            }
+        }
+    }
+#define FZ_SHAPE_DEFAULT(field, rows, width, kind) \
+    for (i = 0; i < (rows) * (width); ++i) { \
+        if (!(((const nf_real *)p->field)[i] == ((const nf_real *)d->field)[i])) return 0; \
+    }
+    NF_SHAPE_FIELDS(FZ_SHAPE_DEFAULT)
+#undef FZ_SHAPE_DEFAULT
+    return 1;
+}
+#endif
+
 static inline int fz_physical(const nf_params *p, const nf_real *q)
 {
     int i;
@@ -116,19 +161,9 @@ static inline int fz_physical(const nf_params *p, const nf_real *q)
         }
     }
 #ifdef NF_SHAPE_FIELDS
-    /* Shapes (issue #11): half-axes >= the circles' length limit (float: (d/a)^2 must not
-     * overflow), and polynomial coefficients as generated (their float domain is one of
-     * conditioning, docs/numerics.md, which random coefficients leave). */
-#define FZ_SHAPE_PHYSICAL(field, rows, width, kind) \
-    for (i = 0; i < (rows) * (width); ++i) { \
-        const nf_real v_ = ((const nf_real *)p->field)[i]; \
-        const int k_ = i % (width); \
-        if ((kind) == 1 && !(v_ == ((const nf_real *)nf_params_default.field)[i])) return 0; \
-        if ((((kind) == 0 && k_ >= 4) || ((kind) == 2 && k_ >= 2)) \
-            && !(v_ >= FZ_R(NF_FUZZ_MIN_LENGTH))) return 0; \
+    if (!fz_default_geometry(p)) {
+        return 0;
     }
-    NF_SHAPE_FIELDS(FZ_SHAPE_PHYSICAL)
-#undef FZ_SHAPE_PHYSICAL
 #endif
     return !fz_beyond_range(p, q);
 }

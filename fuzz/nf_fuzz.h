@@ -53,7 +53,7 @@
  * inputs (fz_physical: headings within NF_FUZZ_THETA_MAX rad of the goal's, workspace and
  * obstacle radii of at least NF_FUZZ_MIN_LENGTH m, gains k_w .. eps_f in
  * [NF_FUZZ_GAIN_MIN, NF_FUZZ_GAIN_MAX], not where the exact grad V overflows:
- * fz_beyond_range); level 2 wherever params_check passes, which is known to fail
+ * fz_beyond_range; in a shaped world its geometry as generated, fz_default_geometry); level 2 wherever params_check passes, which is known to fail
  * (docs/reliability.md, findings F1-F3 and F6; fuzz/regressions/known/). */
 #ifndef NF_FUZZ_STRICT
 #define NF_FUZZ_STRICT 1

@@ -2,6 +2,7 @@
 """Build and run the libFuzzer targets of fuzz/, replay regressions, write seed corpora.
 
     python fuzz/run.py fuzz [--seconds 30] [--jobs 2] [--targets eval_double,...] [--json]
+                            [--world WORLD.toml]
     python fuzz/run.py replay [--json]
     python fuzz/run.py seeds            # rewrite fuzz/corpus/<target>/ (deterministic)
 
@@ -62,14 +63,33 @@ def have_libfuzzer() -> str | None:
     return None
 
 
-def build(out: Path, what: tuple[str, ...] = ("all",), jobs: int = 2) -> None:
-    """``make -C fuzz OUT=out what...``; raises CalledProcessError with the output."""
+def build(
+    out: Path, what: tuple[str, ...] = ("all",), jobs: int = 2, gen: Path | None = None
+) -> None:
+    """``make -C fuzz OUT=out what...`` (of the generated code in ``gen``, default
+    generated/paper); raises CalledProcessError with the output."""
+    world = []
+    if gen is not None:
+        name = next(gen.glob("nf_*_float.h")).name[len("nf_") : -len("_float.h")]
+        world = [f"WORLD={name}", f"GEN={gen.resolve()}"]
     subprocess.run(
-        ["make", "-s", "-C", str(FUZZ), f"-j{jobs}", f"OUT={out}", f"CLANG={CLANG}", *what],
+        ["make", "-s", "-C", str(FUZZ), f"-j{jobs}", f"OUT={out}", f"CLANG={CLANG}", *world, *what],
         check=True,
         capture_output=True,
         text=True,
     )
+
+
+def generate(world: Path, work: Path) -> Path:
+    """The C of another world file (``nfgen generate``), for the targets to be built on."""
+    gen = work / "gen"
+    subprocess.run(
+        [sys.executable, "-m", "nfgen", "generate", str(world), "--out", str(gen), "--no-casadi"],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    return gen
 
 
 @dataclass
@@ -145,15 +165,20 @@ def fuzz(
     save: bool = True,
     extra: list[str] | None = None,
     bin_dir: Path | None = None,
+    world: Path | None = None,
 ) -> list[FuzzRun]:
     """Fuzz each target for ``seconds``, ``jobs`` targets at a time; build first unless
-    ``bin_dir`` holds the binaries (``make -C fuzz OUT=bin_dir``)."""
+    ``bin_dir`` holds the binaries (``make -C fuzz OUT=bin_dir``), of the bundled paper
+    world or of the world file ``world``. Inputs decode relative to the world's defaults,
+    so a finding in another world is kept in ``out`` only, not in fuzz/regressions/."""
     with tempfile.TemporaryDirectory(prefix="nfgen-fuzz-") as tmp:
         work = Path(tmp) if out is None else out
         work.mkdir(parents=True, exist_ok=True)
+        if world is not None:
+            save = False
         if bin_dir is None:
             bin_dir = work / "bin"
-            build(bin_dir, ("all",), jobs)
+            build(bin_dir, ("all",), jobs, None if world is None else generate(world, work))
         with ThreadPoolExecutor(max_workers=jobs) as pool:
             futures = [
                 pool.submit(
@@ -355,6 +380,7 @@ def main(argv: list[str] | None = None) -> int:
     f.add_argument("--targets", default=",".join(TARGETS))
     f.add_argument("--out", type=Path, help="keep binaries, corpora and artifacts here")
     f.add_argument("--no-save", action="store_true", help="do not copy crashes to regressions/")
+    f.add_argument("--world", type=Path, help="fuzz the code of this world file (default: paper)")
     f.add_argument("--json", action="store_true")
     f.add_argument("libfuzzer_args", nargs="*", help="passed on, e.g. -seed=1 (after --)")
     r = sub.add_parser("replay", help="replay regressions, seeds and known findings")
@@ -384,7 +410,10 @@ def main(argv: list[str] | None = None) -> int:
     unknown = set(targets) - set(TARGETS)
     if unknown:
         ap.error(f"unknown target(s) {sorted(unknown)}; choose from {', '.join(TARGETS)}")
-    runs = fuzz(args.seconds, args.jobs, targets, args.out, not args.no_save, args.libfuzzer_args)
+    runs = fuzz(
+        args.seconds, args.jobs, targets, args.out, not args.no_save, args.libfuzzer_args,
+        world=args.world,
+    )  # fmt: skip
     if args.json:
         print(json.dumps([asdict(x) for x in runs], indent=2))
     else:

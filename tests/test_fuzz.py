@@ -2,7 +2,8 @@
 
 The four targets (eval and controller_step, double and float; decoding and invariants in
 fuzz/nf_fuzz.h) are built with clang-14 -fsanitize=fuzzer,address,undefined and each runs
-for NFGEN_FUZZ_SECONDS (default 15) seconds, two at a time: about 30 s of wall time.
+for NFGEN_FUZZ_SECONDS (default 15) seconds, two at a time: about 30 s of wall time; then
+the same on the bundled room world (NFGEN_FUZZ_SHAPED_SECONDS, default 8).
 Every input in fuzz/regressions/<target>/ and fuzz/corpus/<target>/ is replayed and must
 pass; every input in fuzz/regressions/known/<target>/ (findings F1-F3 of
 docs/reliability.md in the generated code) must still fail with NF_FUZZ_STRICT=2.
@@ -22,6 +23,7 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 SECONDS = float(os.environ.get("NFGEN_FUZZ_SECONDS", "15"))
+SHAPED_SECONDS = float(os.environ.get("NFGEN_FUZZ_SHAPED_SECONDS", "8"))
 
 pytestmark = pytest.mark.fuzz
 
@@ -70,6 +72,18 @@ def test_regressions_and_seeds_pass_and_known_findings_still_fail(fuzz_bin: Path
         for r in bad
     )
     assert not bad, message
+
+
+def test_bounded_fuzz_run_on_a_shaped_world(fuzz_bin: Path, tmp_path: Path) -> None:
+    """The bundled room (box room, boxes of exponent 4 and 6, an ellipse, two circles):
+    the shape groups' code and the harness's shaped-world domain (fz_default_geometry).
+    Its first 20 s run found F11 (eval_packed against eval with a negative half-axis) and
+    two harness errors (docs/reliability.md)."""
+    room = REPO / "nfgen" / "worlds" / "room.toml"
+    runs = run.fuzz(SHAPED_SECONDS, 2, run.TARGETS, tmp_path, False, ["-seed=1"], world=room)
+    failures = [f"{r.target}: exit {r.exit_code}\n{r.tail}" for r in runs if r.exit_code != 0]
+    assert not failures, "\n\n".join(failures)
+    assert all(r.execs > 1000 and r.cov > 100 for r in runs), runs
 
 
 def test_bounded_fuzz_run(fuzz_bin: Path, tmp_path: Path) -> None:
