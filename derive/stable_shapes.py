@@ -54,7 +54,7 @@ def ellipse_block() -> Block:
     vals = _factor_derivatives(f, ex, ey)
     dx, dy = c * ex + s * ey, -s * ex + c * ey
     # |.|: den >= 0 even for half-axes params_check refuses (< 0, -inf), so that f >= NEAR den
-    # implies f >= 0 in every pass (a fuzz finding, docs/reliability.md F5).
+    # implies f >= 0 in every pass (fuzz finding F11, docs/reliability.md).
     den = sp.Abs(b / a) * dx**2 + sp.Abs(a / b) * dy**2 + sp.Abs(a * b)
     return Block(
         "ellipse",

@@ -109,7 +109,7 @@ static inline double fz_log_cbeta_goal(const nf_params *p)
  * disjoint from each other and from the circles, inside the room and away from the goal
  * (docs/numerics.md: the world validation certified the defaults by interval arithmetic),
  * so with any of these edited the world may be one where a pose lies on two boundaries
- * at once, and ERR_NONFINITE is a right answer there (docs/reliability.md, F5). */
+ * at once, and ERR_NONFINITE is a right answer there (docs/reliability.md, after F11). */
 static inline int fz_default_geometry(const nf_params *p)
 {
     const nf_params *d = &nf_params_default;

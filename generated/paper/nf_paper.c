@@ -5,7 +5,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.c.jinja sha256:5b122f2b640580ca73a8eaff0b4afa3ab4821245973e4a6f1eef719399522cb5
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:83e39cb5f55741aaf61d1d9a6f343f68552db1469288c99968dbe9860ea4e8c2
+ *   derivation sha256:3fe9688c75b142d39ce0717550f8250706212a2f80813083f60d191d0332d1a9
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power
