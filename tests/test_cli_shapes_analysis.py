@@ -138,8 +138,13 @@ def test_generate_gates_a_shaped_room(room, tmp_path) -> None:
     assert not bad.exists()
 
 
-def test_simulate_reaches_the_goal_in_a_shaped_room(room) -> None:
-    res = run_cli("simulate", str(room[14.0]), "--start", "2.4,-0.2,3.0", "--json")
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_simulate_reaches_the_goal_in_a_shaped_room(room, precision) -> None:
+    """Both precisions: the float simulator failed to compile for a shaped world (nf_sim.c's
+    shape clearance mixed float and double under -Wdouble-promotion -Werror)."""
+    res = run_cli(
+        "simulate", str(room[14.0]), "--start", "2.4,-0.2,3.0", "--json", "--precision", precision
+    )
     assert res.returncode == 0, res.stderr
     doc = json.loads(res.stdout)
     assert doc["converged"] is True

@@ -18,24 +18,29 @@ static double nf_sim_shape_clearance(const nf_params *p, double x, double y, dou
 #ifdef NF_POLY_DISCS
     static const nf_real discs[][3] = NF_POLY_DISCS;
     for (i = 0; i < (int)(sizeof discs / sizeof discs[0]); ++i) {
-        const double dx = x - discs[i][0], dy = y - discs[i][1];
-        const double d = sqrt(dx * dx + dy * dy) - discs[i][2];
+        const double dx = x - (double)discs[i][0], dy = y - (double)discs[i][1];
+        const double d = sqrt(dx * dx + dy * dy) - (double)discs[i][2];
         best = d < best ? (d > 0.0 ? d : 0.0) : best;
     }
 #endif
+/* In double from the row's values (explicit conversions: the float build compiles with
+ * -Wdouble-promotion -Werror). */
 #define NF_SHAPE_DIST(field, rows, width, kind) \
     for (i = 0; i < (rows); ++i) { \
         const nf_real *r_ = (const nf_real *)p->field + i * (width); \
         if ((kind) == 0) { \
-            const double dx = x - r_[0], dy = y - r_[1]; \
-            double d = sqrt(dx * dx + dy * dy) - sqrt(r_[4] * r_[4] + r_[5] * r_[5]); \
+            const double dx = x - (double)r_[0], dy = y - (double)r_[1]; \
+            const double ha = (double)r_[4], hb = (double)r_[5]; \
+            double d = sqrt(dx * dx + dy * dy) - sqrt(ha * ha + hb * hb); \
             d = d > 0.0 ? d : 0.0; \
             best = d < best ? d : best; \
         } else if ((kind) == 2) { \
-            const double ex = x - p->workspace[0], ey = y - p->workspace[1]; \
-            const double u = (r_[0] * ex + r_[1] * ey) / r_[2], v = (r_[0] * ey - r_[1] * ex) / r_[3]; \
+            const double ex = x - (double)p->workspace[0], ey = y - (double)p->workspace[1]; \
+            const double c_ = (double)r_[0], s_ = (double)r_[1]; \
+            const double ha = (double)r_[2], hb = (double)r_[3]; \
+            const double u = (c_ * ex + s_ * ey) / ha, v = (c_ * ey - s_ * ex) / hb; \
             const double rho = sqrt(u * u + v * v); \
-            const double d = rho < 1.0 ? (r_[2] < r_[3] ? r_[2] : r_[3]) * (1.0 - rho) : 0.0; \
+            const double d = rho < 1.0 ? (ha < hb ? ha : hb) * (1.0 - rho) : 0.0; \
             best = d < best ? d : best; /* <= the circle bound of workspace[2] = hypot(a, b) */ \
         } \
     }
