@@ -99,10 +99,6 @@ static inline double fz_log_cbeta_goal(const nf_params *p)
     return l;
 }
 
-/* The domain of the strict claims at level 1 (see NF_FUZZ_STRICT). It includes the
- * beta-scale row of docs/numerics.md: c beta(goal) >= e^(-14 kappa), so that V rises from 0
- * at the goal over a distance the precision resolves (found by the campaign: ln c = -FLT_MAX
- * makes V a step, 0 at the goal and 1 at 1e-45 m, where C underflows). */
 #ifdef NF_SHAPE_FIELDS
 /* A shaped world's geometry as generated: goal position, workspace, circles and every
  * shape parameter equal to the defaults. params_check does not re-check that shapes are
@@ -139,6 +135,10 @@ static inline int fz_default_geometry(const nf_params *p)
 }
 #endif
 
+/* The domain of the strict claims at level 1 (see NF_FUZZ_STRICT). It includes the
+ * beta-scale row of docs/numerics.md: c beta(goal) >= e^(-14 kappa), so that V rises from 0
+ * at the goal over a distance the precision resolves (found by the campaign: ln c = -FLT_MAX
+ * makes V a step, 0 at the goal and 1 at 1e-45 m, where C underflows). */
 static inline int fz_physical(const nf_params *p, const nf_real *q)
 {
     int i;
