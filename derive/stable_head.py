@@ -173,12 +173,19 @@ def control_outputs(grad: sp.Matrix, gs: dict[str, sp.Symbol], let) -> list[tupl
     g = let("g", sp.sqrt(g2))
     sg = let("sg", sp.sqrt(sp.Max(g, TINY)))
     lv = let("lv", sth * grad[0] - cth * grad[1])  # L^T grad V
-    bfac = let("bs", -b_bar * lv / (sg * (g * sg + eps_g)))  # b, where g > 0
+    # b = -b_bar L^T grad V / (sg (g sg + eps_g)) enters u only as b e1 and b e2, with
+    # |e_i| <= g: b sg times e_i / sg, each bounded (|e_i / sg| <= sqrt(g)), where b alone
+    # overflows float at g = 0 and |grad V| > 2e15 (e_i = 0 there: 0 * inf; fuzz finding
+    # F12, docs/reliability.md).
+    bsg = let("bsg", -b_bar * lv / (g * sg + eps_g))  # b sg
+    isg = let("isg", 1 / sg)
+    # Locals, so that the printer's CSE cannot regroup bsg * isg, i.e. b, again.
+    e1s, e2s = let("e_1s", e1 * isg), let("e_2s", e2 * isg)
     gain_new = let("gam", (nq + eps_e) / (g2 + eps_f))
     out = []
     for tag, gain in (("new", gain_new), ("ref", sp.Integer(1))):
-        out.append((f"u_{tag}_v", -gain * (a * e1 + bfac * e2)))
-        out.append((f"u_{tag}_w", -gain * (a * e2 - bfac * e1)))
+        out.append((f"u_{tag}_v", -gain * (a * e1 + bsg * e2s)))
+        out.append((f"u_{tag}_w", -gain * (a * e2 - bsg * e1s)))
     return out
 
 

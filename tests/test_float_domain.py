@@ -161,3 +161,27 @@ def test_a_tiny_beta_scale_warns() -> None:
     assert any(w.startswith("beta_scale: c beta(goal)") for w in got), got
     ok = default_world_bytes().decode().replace("kappa = 5.0", "kappa = 5.0\nbeta_scale = 1e-20")
     assert domain_warnings(parse_world(ok.encode(), name="w")) == ()
+
+
+def test_float_controls_where_b_alone_overflows_float() -> None:
+    """On a chair's boundary in the room, kappa 9.92: |grad V| = 4.3e16, the heading
+    across grad V and theta = theta_g, so g = 0 and b = b_bar |L^T grad V| / (sqrt(TINY)
+    eps_g) ~ 6e39 > FLT_MAX; u only needs b e_i (e_i = 0), which the head computes as
+    (b sg)(e_i / sg). Float returned ERR_NONFINITE there (fuzz finding F12,
+    docs/reliability.md); now both precisions give OK and the same controls."""
+    from importlib import resources
+
+    text = resources.files("nfgen.worlds").joinpath("room.toml").read_bytes()
+    room = parse_world(text, source="room.toml")
+    got = {}
+    for precision in ("float", "double"):
+        lib = NfLibrary(room, precision)
+        p = lib.params()
+        p.kappa = float.fromhex("0x1.3d93eep+3")  # the world's ln c kept (as the fuzzer did)
+        got[precision] = [lib.evaluate(q, p) for q in ((0.4, -1.0, 0.0), (0.4, -1.0, 1e-3))]
+    for (cf, of), (cd, od) in zip(got["float"], got["double"], strict=True):
+        assert cf == cd == 0
+        assert of["grad"][1] > 1e16
+        uf, ud = np.array(of["u_new"] + of["u_ref"]), np.array(od["u_new"] + od["u_ref"])
+        assert np.isfinite(uf).all()
+        assert np.abs(uf - ud).max() <= 1e-5 * max(np.abs(ud).max(), 1e-30), (uf, ud)

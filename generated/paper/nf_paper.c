@@ -5,7 +5,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.c.jinja sha256:5b122f2b640580ca73a8eaff0b4afa3ab4821245973e4a6f1eef719399522cb5
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:3fe9688c75b142d39ce0717550f8250706212a2f80813083f60d191d0332d1a9
+ *   derivation sha256:102d66fe9071780808305573d9e6ae24bec2f5d6eec056bc4a02539a28a1dc5e
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power
@@ -718,7 +718,10 @@ static int nf_eval_core(const nf_paper_params *prm, const double *o_x,
         const double g = sqrt(g_2);
         const double sg = sqrt(((NF_TINY) > (g) ? (NF_TINY) : (g)));
         const double lv = -cth*dV_1 + dV_0*sth;
-        const double bs = -b_bar*lv/(sg*(eps_g + g*sg));
+        const double bsg = -b_bar*lv/(eps_g + g*sg);
+        const double isg = 1.0/sg;
+        const double e_1s = e_1*isg;
+        const double e_2s = dV_2*isg;
         const double gam = (eps_e + nq)/(eps_f + g_2);
         const double h0 = C*rk;
         const double h1 = -q*rk + s;
@@ -728,8 +731,8 @@ static int nf_eval_core(const nf_paper_params *prm, const double *o_x,
         const double h5 = h3*q*s_c;
         const double h6 = C_x*h5;
         const double h7 = C_t*h1;
-        const double h8 = a*e_1 + bs*dV_2;
-        const double h9 = a*dV_2 - bs*e_1;
+        const double h8 = a*e_1 + bsg*e_2s;
+        const double h9 = a*dV_2 - bsg*e_1s;
         out->V = ((1.0) < (C*w) ? (1.0) : (C*w));
         out->grad[0] = dV_0;
         out->grad[1] = dV_1;
