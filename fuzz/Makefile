@@ -27,9 +27,10 @@ SANFLAGS += $(if $(findstring gcc,$(SANCC)),-fsanitize=float-cast-overflow,)
 INC = -I$(GEN) -I$(RT) -I.
 D = -DNF_WORLD_HEADER='"nf_$(WORLD).h"'
 F = -DNF_WORLD_HEADER='"nf_$(WORLD)_float.h"' $(FLOATWARN)
-# The float eval target also runs the double build at the same inputs (fuzz_eval.c).
+# The float targets also link the double build: fuzz_eval.c compares V with it, and in a
+# shaped world both take the float claims where its outputs fit float (fz_double.h).
 DIFF = -DNF_FUZZ_DIFF -DNF_FUZZ_DIFF_HEADER='"nf_$(WORLD).h"' -DNF_FUZZ_DIFF_PREFIX=nf_$(WORLD)_
-HDRS = nf_fuzz.h fz_decode.h fz_report.h fz_eval.h fz_controller.h fz_helpers.h $(RT)/nf_controller.h $(GEN)/nf_$(WORLD).h $(GEN)/nf_$(WORLD)_float.h
+HDRS = nf_fuzz.h fz_decode.h fz_report.h fz_eval.h fz_controller.h fz_helpers.h fz_double.h $(RT)/nf_controller.h $(GEN)/nf_$(WORLD).h $(GEN)/nf_$(WORLD)_float.h
 
 TARGETS = eval_double eval_float controller_double controller_float
 
@@ -72,7 +73,7 @@ endef
 $(eval $(call target_rules,eval_double,fuzz_eval.c,$(D),d,))
 $(eval $(call target_rules,eval_float,fuzz_eval.c,$(F) $(DIFF),f,gen_d))
 $(eval $(call target_rules,controller_double,fuzz_controller.c,$(D),d,))
-$(eval $(call target_rules,controller_float,fuzz_controller.c,$(F),f,))
+$(eval $(call target_rules,controller_float,fuzz_controller.c,$(F) $(DIFF),f,gen_d))
 
 $(OUT)/edge_double: edge_cases.c $(HDRS) $(OUT)/san_gen_d.o $(OUT)/san_ctl_d.o
 	$(SANCC) $(WARN) $(SANFLAGS) $(INC) $(D) $(filter %.c %.o,$^) -o $@ -lm

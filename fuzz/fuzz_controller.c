@@ -8,6 +8,9 @@
  * checked against the invariants of nf_fuzz.h. An input starting with 0xE7 instead
  * calls sym3_eig or wheel_speeds directly on decoded arguments. */
 #include "nf_fuzz.h"
+#if NF_IS_FLOAT && defined(NF_FUZZ_DIFF) && defined(NF_SHAPE_FIELDS)
+#include "fz_double.h" /* the strict claims' float domain in a shaped world */
+#endif
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 

@@ -4,47 +4,13 @@
 #include "nf_fuzz.h"
 
 #if NF_IS_FLOAT && defined(NF_FUZZ_DIFF)
-/* Differential check: the double build of the same world at the same (float) inputs.
- * NF_FUZZ_DIFF_HEADER names its header, NF_FUZZ_DIFF_PREFIX its prefix (nf_paper_). */
-#undef NF_USE_GENERIC_NAMES
-#include NF_FUZZ_DIFF_HEADER
-#define FZ_CAT2(a, b) a##b
-#define FZ_CAT(a, b) FZ_CAT2(a, b)
-#define FZ_D(name) FZ_CAT(NF_FUZZ_DIFF_PREFIX, name)
+#include "fz_double.h"
 
+/* Differential check: the double build of the same world at the same (float) inputs. */
 static void fz_diff(const nf_params *p, const nf_real *q, int pcheck, const nf_eval_out *out)
 {
-    FZ_D(params) d;
     FZ_D(eval_out) o;
-    double qd[3];
-    int i, k, code;
-    for (k = 0; k < 3; ++k) {
-        d.goal[k] = (double)p->goal[k];
-        d.workspace[k] = (double)p->workspace[k];
-        qd[k] = (double)q[k];
-    }
-    for (i = 0; i < NF_N_OBSTACLES; ++i) {
-        for (k = 0; k < 3; ++k) {
-            d.obstacle[i][k] = (double)p->obstacle[i][k];
-        }
-    }
-    d.kappa = (double)p->kappa;
-    d.k_w = (double)p->k_w;
-    d.a = (double)p->a;
-    d.b_bar = (double)p->b_bar;
-    d.eps_g = (double)p->eps_g;
-    d.eps_e = (double)p->eps_e;
-    d.eps_f = (double)p->eps_f;
-    d.eps_s = (double)p->eps_s;
-    d.a1 = (double)p->a1;
-    d.a2 = (double)p->a2;
-    d.w = (double)p->w;
-    d.b1 = (double)p->b1;
-    d.wheel_radius = (double)p->wheel_radius;
-    d.track = (double)p->track;
-    d.wheel_speed_max = (double)p->wheel_speed_max;
-    d.log_beta_scale = (double)p->log_beta_scale;
-    code = FZ_D(eval)(&d, qd, &o);
+    const int code = fz_double_eval(p, q, &o);
     /* The float build decides inside/outside on its own roundings: compare where both
      * evaluate. V is well conditioned; allow 2^-14 relative (float: |log C| ulps). */
     if (fz_strict() >= 1 && pcheck == NF_OK && fz_physical(p, q) && code == 0 && out != NULL) {

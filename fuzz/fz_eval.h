@@ -135,6 +135,13 @@ static inline int fz_default_geometry(const nf_params *p)
 }
 #endif
 
+#if NF_IS_FLOAT && defined(NF_FUZZ_DIFF) && defined(NF_SHAPE_FIELDS)
+static int fz_double_fits_float(const nf_params *p, const nf_real *q); /* fz_double.h */
+#define FZ_FLOAT_CLAIM(p, q) fz_double_fits_float(p, q)
+#else
+#define FZ_FLOAT_CLAIM(p, q) 1
+#endif
+
 /* The domain of the strict claims at level 1 (see NF_FUZZ_STRICT). It includes the
  * beta-scale row of docs/numerics.md: c beta(goal) >= e^(-14 kappa), so that V rises from 0
  * at the goal over a distance the precision resolves (found by the campaign: ln c = -FLT_MAX
@@ -165,7 +172,7 @@ static inline int fz_physical(const nf_params *p, const nf_real *q)
         return 0;
     }
 #endif
-    return !fz_beyond_range(p, q);
+    return !fz_beyond_range(p, q) && FZ_FLOAT_CLAIM(p, q);
 }
 
 static inline int fz_eval_all_finite(const nf_eval_out *o)
