@@ -171,6 +171,16 @@ static inline int fz_physical(const nf_params *p, const nf_real *q)
     if (!fz_default_geometry(p)) {
         return 0;
     }
+#if !(NF_IS_FLOAT && defined(NF_FUZZ_DIFF))
+    /* fz_beyond_range bounds H(V) next to circles only; next to a shape or a box wall it
+     * exceeds the range for some kappa and ln c (ln c = 1e4 on the room's wall, double).
+     * Without the double build's outputs to decide (FZ_FLOAT_CLAIM), keep both as
+     * generated. */
+    if (!(p->kappa == nf_params_default.kappa
+            && p->log_beta_scale == nf_params_default.log_beta_scale)) {
+        return 0;
+    }
+#endif
 #endif
     return !fz_beyond_range(p, q) && FZ_FLOAT_CLAIM(p, q);
 }
