@@ -85,7 +85,8 @@ def head_block() -> Block:
     # log D = m + log(1 + e), e in [0, 1]: log of the rounded 1 + e, not log1p. W and R/D
     # depend on log D through exp(-log D / kappa) and exp(lR - log D), whose relative
     # errors are the absolute error of log D: rounding 1 + e adds at most half an ulp
-    # of 1 to it, as much as m itself carries, and logf is cheaper than log1pf.
+    # of 1 to it, as much as m itself carries. (glibc's logf is cheaper than its log1pf;
+    # newlib's on the Cortex-M4F is not, by ~28 instructions a step: docs/deploy.md.)
     ld = let("ld", m + sp.log(1 + e))
     # R / D: q itself when there is no nearest factor (f_k = 1); else q / f_k, which is
     # as accurate as q and f_k (exp(lR - ld) would carry the rounding of two large

@@ -5,7 +5,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.c.jinja sha256:5b122f2b640580ca73a8eaff0b4afa3ab4821245973e4a6f1eef719399522cb5
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:102d66fe9071780808305573d9e6ae24bec2f5d6eec056bc4a02539a28a1dc5e
+ *   derivation sha256:cb16fb243b4dc79210b6d08cf74bf7d83761116291098d05665f8480239dfcfb
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power
