@@ -207,7 +207,8 @@ static inline int fz_eval_all_zero(const nf_eval_out *o)
  * invariants of eval's outputs, and eval's verdict (code) up to the one place where the
  * two passes may differ, the product's range (OK against ERR_NONFINITE: the lanes group
  * the factors differently). */
-static inline void fz_check_packed(const nf_params *p, const nf_real *q, int pcheck, int code)
+static inline void fz_check_packed(const nf_params *p, const nf_real *q, int pcheck, int code,
+    int strict)
 {
     static nf_packed pk; /* large; the targets are single-threaded */
     nf_eval_out o;
@@ -225,7 +226,7 @@ static inline void fz_check_packed(const nf_params *p, const nf_real *q, int pch
         FZ_CHECK(o.hess[1] == o.hess[3] && o.hess[2] == o.hess[6] && o.hess[5] == o.hess[7],
             p, q, c);
         FZ_CHECK(o.grad_norm >= FZ_R(0.0), p, q, c);
-        if (fz_strict() >= 1 && pcheck == NF_OK && (fz_strict() > 1 || fz_physical(p, q))) {
+        if (strict) {
             FZ_CHECK(o.V >= FZ_R(0.0) && o.V <= FZ_R(1.0), p, q, c);
         }
     } else {
@@ -241,6 +242,10 @@ static inline int fz_check_eval(const nf_params *p, const nf_real *q, int pcheck
     nf_real q_copy[3];
     nf_eval_out again;
     const int pose_finite = fz_finite(q[0]) && fz_finite(q[1]) && fz_finite(q[2]);
+    /* The strict claims' domain, once per evaluation (in a shaped float world it runs the
+     * double build, FZ_FLOAT_CLAIM). */
+    const int strict = fz_strict() >= 1 && pcheck == NF_OK
+        && (fz_strict() > 1 || fz_physical(p, q));
     int code;
     memcpy(&p_copy, p, sizeof p_copy);
     memcpy(q_copy, q, sizeof q_copy);
@@ -259,8 +264,7 @@ static inline int fz_check_eval(const nf_params *p, const nf_real *q, int pcheck
     } else {
         FZ_CHECK(fz_eval_all_zero(out), p, q, code);
     }
-    if (fz_strict() >= 1 && pcheck == NF_OK && pose_finite
-        && (fz_strict() > 1 || fz_physical(p, q))) {
+    if (strict && pose_finite) {
         FZ_CHECK(code == NF_OK || code == NF_ERR_OUTSIDE, p, q, code);
         if (code == NF_OK) {
             /* V <= 1 exactly: the head clamps the rounding of C W (issue #17). */
@@ -270,8 +274,7 @@ static inline int fz_check_eval(const nf_params *p, const nf_real *q, int pcheck
             FZ_CHECK(FZ_FABS(out->V - FZ_R(1.0)) <= FZ_V_TOL, p, q, code);
         }
     }
-    if (fz_strict() >= 1 && pcheck == NF_OK && (fz_strict() > 1 || fz_physical(p, q))
-        && q[0] == p->goal[0] && q[1] == p->goal[1] && q[2] == p->goal[2]) {
+    if (strict && q[0] == p->goal[0] && q[1] == p->goal[1] && q[2] == p->goal[2]) {
         /* At the goal V, grad V and both controls are exactly zero. */
         FZ_CHECK(code == NF_OK && out->V == FZ_R(0.0) && out->grad_norm == FZ_R(0.0), p, q, code);
         FZ_CHECK(out->grad[0] == FZ_R(0.0) && out->grad[1] == FZ_R(0.0)
@@ -286,7 +289,7 @@ static inline int fz_check_eval(const nf_params *p, const nf_real *q, int pcheck
     memset(&again, 0x5A, sizeof again);
     FZ_CHECK(nf_eval(p, q, &again) == code, p, q, code);
     FZ_CHECK(memcmp(&again, out, sizeof again) == 0, p, q, code);
-    fz_check_packed(p, q, pcheck, code);
+    fz_check_packed(p, q, pcheck, code, strict);
     return code;
 }
 
