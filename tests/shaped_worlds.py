@@ -19,6 +19,16 @@ from nfgen.world.model import (
 )
 
 
+def room_world() -> World:
+    """The bundled room, nfgen/worlds/room.toml (box room, boxes, an ellipse, two circles)."""
+    from importlib import resources
+
+    from nfgen.world import parse_world
+
+    text = resources.files("nfgen.worlds").joinpath("room.toml").read_bytes()
+    return parse_world(text, source="room.toml")
+
+
 def ellipse_poly(cx: float, cy: float, r: float) -> Polynomial:
     """The polynomial (x - cx)^2 + 4 (y - cy)^2 - r^2, expanded (absolute x, y)."""
     terms = (

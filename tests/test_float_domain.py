@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 from conftest import run_cli
+from shaped_worlds import room_world
 
 from nfgen.derive.codegen import precision as render
 from nfgen.float_domain import NEAR_SHIFT, RENORM_BLOCK, TINY, domain_warnings
@@ -169,10 +170,7 @@ def test_float_controls_where_b_alone_overflows_float() -> None:
     eps_g) ~ 6e39 > FLT_MAX; u only needs b e_i (e_i = 0), which the head computes as
     (b sg)(e_i / sg). Float returned ERR_NONFINITE there (fuzz finding F12,
     docs/reliability.md); now both precisions give OK and the same controls."""
-    from importlib import resources
-
-    text = resources.files("nfgen.worlds").joinpath("room.toml").read_bytes()
-    room = parse_world(text, source="room.toml")
+    room = room_world()
     got = {}
     for precision in ("float", "double"):
         lib = NfLibrary(room, precision)

@@ -15,6 +15,7 @@ import pytest
 import sympy as sp
 from shape_sampling import float32_world, sample
 from shape_worlds import mixed_box_world
+from shaped_worlds import room_world
 
 from nfgen.benchmarks.mixed import mixed_world
 from nfgen.benchmarks.packed import PackedEval
@@ -150,15 +151,6 @@ def test_packed_default_is_pack_of_the_default_and_eval_packed_agrees_with_eval(
     assert 0 in codes
 
 
-def _room():
-    from importlib import resources
-
-    from nfgen.world import parse_world
-
-    text = resources.files("nfgen.worlds").joinpath("room.toml").read_bytes()
-    return parse_world(text, source="room.toml")
-
-
 @pytest.mark.parametrize("precision", ["double", "float"])
 @pytest.mark.parametrize(
     ("field", "index", "value"),
@@ -172,7 +164,7 @@ def test_eval_packed_decides_as_eval_with_half_axes_params_check_refuses(
     f >= NEAR den held for a negative f where den < 0, so that eval_packed returned
     ERR_NONFINITE where eval said ERR_OUTSIDE (fuzz finding F11 on the room world,
     docs/reliability.md); den has |a b| since. Both must give the same code."""
-    room = _room()
+    room = room_world()
     lib = NfLibrary(room, precision)
     packed = PackedEval(lib)
     p = lib.params()
