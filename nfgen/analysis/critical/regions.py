@@ -97,8 +97,9 @@ def _region_on_lattice(
     n: int,
 ) -> tuple[np.ndarray, ...]:
     """Lattice over ``box``; returns (xs, ys, component mask, negative-curvature mask,
-    outside-the-free-space mask); masks are indexed [y, x]. Points outside the open free
-    space never count (the generated code may return a value there)."""
+    outside-the-free-space mask, ||grad V|| with +inf outside the free space); arrays are
+    indexed [y, x]. Points outside the open free space never count (the generated code may
+    return a value there)."""
     xs = np.linspace(box[0], box[1], n)
     ys = np.linspace(box[2], box[3], n)
     gx, gy = np.meshgrid(xs, ys)  # rows: y, columns: x
@@ -112,7 +113,8 @@ def _region_on_lattice(
     i = int(np.argmin(np.abs(ys - q[1])))
     j = int(np.argmin(np.abs(xs - q[0])))
     comp = labels == labels[i, j] if labels[i, j] else np.zeros_like(inside)
-    return xs, ys, comp, neg, (~free).reshape(n, n)
+    grad = np.where(free, out[:, 0], np.inf).reshape(n, n)
+    return xs, ys, comp, neg, (~free).reshape(n, n), grad
 
 
 def _touches_edge(comp: np.ndarray) -> bool:
@@ -180,7 +182,9 @@ def detection_region(
     mx, my = 0.5 * (box[0] + box[1]), 0.5 * (box[2] + box[3])
     for _ in range(8):  # fine pass; grow if the fine lattice shows more than the coarse
         box = (mx - side / 2, mx + side / 2, my - side / 2, my + side / 2)
-        xs, ys, comp, neg, outside = _region_on_lattice(world, evaluate, q, eps_s, box, lattice)
+        xs, ys, comp, neg, outside, grad = _region_on_lattice(
+            world, evaluate, q, eps_s, box, lattice
+        )
         if not bounded or not _touches_edge(comp) or side >= 4.0 * r0:
             break
         side = min(1.5 * side, 4.0 * r0)
@@ -212,6 +216,11 @@ def detection_region(
     area = float(comp.sum()) * cell
     free = free_space_area(world)
     linearised = math.pi * eps_s**2 / abs(l1 * l2)
+    suggested = hint = None
+    if reaches or area / free > MAX_REGION_FRACTION:
+        ij = (int(np.argmin(np.abs(ys - q[1]))), int(np.argmin(np.abs(xs - q[0]))))
+        suggested = suggest_eps_s(grad, outside, ij, cell, free, eps_s, l1 * l2)
+        hint = beta_scale_hint(world)
     return DetectionRegion(
         eps_s=eps_s,
         semi_axes=semi,
@@ -229,16 +238,95 @@ def detection_region(
         shared_with=tuple(shared),
         reaches_boundary=reaches,
         free_space_fraction=area / free,
-        warning=region_warning(area / free, reaches, eps_s),
+        suggested_eps_s=None if suggested is None else _round_down(suggested),
+        warning=region_warning(area / free, reaches, eps_s, suggested, hint),
     )
 
 
 #: A detection region larger than this share of the free space gets a warning.
 MAX_REGION_FRACTION = 0.02
+#: A suggested eps_s aims at a region of this share of the free space.
+TARGET_REGION_FRACTION = 0.01
 
 
-def region_warning(fraction: float, reaches: bool, eps_s: float) -> str | None:
-    """What to change when a detection region is not a small neighbourhood of its saddle."""
+def _small_enough(grad, outside, ij, eps, limit_cells) -> tuple[bool, int] | None:
+    """Whether {||grad V|| < eps} around lattice point ij has at most limit_cells points
+    and no neighbour outside the free space, and its size; None if ij is not in it."""
+    labels, _ = ndimage.label(grad < eps)
+    if not labels[ij]:
+        return None
+    comp = labels == labels[ij]
+    size = int(comp.sum())
+    return size <= limit_cells and not (ndimage.binary_dilation(comp) & outside).any(), size
+
+
+def suggest_eps_s(grad, outside, ij, cell, free, eps_s, curvature) -> float | None:
+    """The largest eps <= eps_s (to 0.1 %) whose region around the saddle (lattice point
+    ij) covers at most TARGET_REGION_FRACTION of the free space and reaches no boundary,
+    bisected on the lattice of ||grad V|| the region at eps_s was measured on (a smaller
+    eps gives a subset of it). Where the region is so small that the lattice barely
+    resolves it, at most the linearised value (pi eps^2 / |lambda_1 lambda_2| = TARGET
+    free: the linear regime). None where even the saddle's own lattice cell is too large
+    a region: V is flat around the saddle and no eps_s helps.
+
+    A guess from the linearisation alone fails where it matters: in a flat world (V ~ 1
+    far from the goal, Hessian eigenvalues ~1e-6 at the saddles) the region at eps_s / 8
+    still covered 58 % of the free space (docs/validity.md)."""
+    limit = TARGET_REGION_FRACTION * free / cell
+    lo, hi = float(grad[ij]), eps_s
+    first = _small_enough(grad, outside, ij, lo * (1.0 + 1e-12) + 1e-300, limit)
+    if first is None or not first[0]:
+        return None
+    size = first[1]
+    while hi > lo * 1.001:
+        mid = math.sqrt(lo * hi) if lo > 0.0 else hi / 2.0
+        got = _small_enough(grad, outside, ij, mid, limit)
+        if got is not None and got[0]:
+            lo, size = mid, got[1]
+        else:
+            hi = mid
+    if size < 100:  # a handful of lattice points: the linearisation is the better guide
+        lo = min(lo, math.sqrt(TARGET_REGION_FRACTION * free * abs(curvature) / math.pi))
+    return lo
+
+
+def _round_down(v: float) -> float:
+    """v rounded down to two significant digits (a suggestion must not overshoot)."""
+    e = 10.0 ** (math.floor(math.log10(v)) - 1)
+    return math.floor(v / e * (1.0 + 1e-12)) * e
+
+
+@lru_cache(maxsize=8)
+def beta_scale_hint(world: World) -> str | None:
+    """What ``beta_scale = "auto"`` would change, where the world does not use it and it
+    gives V authority over clearly more of the free space (nfgen.world.beta_auto): a
+    flat V is what makes detection regions large, and c does not move the saddles."""
+    from nfgen.beta_scale import AUTO, log_beta_scale_of, resolve_log_beta_scale
+    from nfgen.world.beta_auto import FLOOR, authority
+
+    if world.gains.beta_scale == AUTO:
+        return None
+    now = authority(world, log_beta_scale_of(world))
+    auto = authority(world, resolve_log_beta_scale(world))
+    if auto < now + 0.05:
+        return None
+    return (
+        f'set [gains] beta_scale = "auto" (||grad V|| >= {FLOOR:g}/R on {100 * auto:.0f} % '
+        f"of the free space with it, {100 * now:.0f} % now)"
+    )
+
+
+def region_warning(
+    fraction: float,
+    reaches: bool,
+    eps_s: float,
+    suggested: float | None = None,
+    beta_hint: str | None = None,
+) -> str | None:
+    """What to change when a detection region is not a small neighbourhood of its saddle:
+    ``suggested`` (:func:`suggest_eps_s`, measured) and ``beta_hint``
+    (:func:`beta_scale_hint`). Not "raise kappa": a larger kappa flattens V far from the
+    goal and the regions grow (docs/validity.md, "The margin")."""
     if not reaches and fraction <= MAX_REGION_FRACTION:
         return None
     what = []
@@ -246,10 +334,21 @@ def region_warning(fraction: float, reaches: bool, eps_s: float) -> str | None:
         what.append(f"covers {100 * fraction:.3g} % of the free space")
     if reaches:
         what.append("reaches a free-space boundary")
-    # In the linear regime the area grows as eps_s^2: aim at 1 % of the free space.
-    target = eps_s * min(0.5, math.sqrt(0.01 / fraction)) if fraction > 0 else eps_s / 2
+    # The beta scale first: it removes the cause (a flat V) where it applies; an eps_s
+    # that small would need |grad V| resolved far below the float build's accuracy.
+    fixes = [] if beta_hint is None else [beta_hint]
+    if suggested is not None:
+        fixes.append(
+            f"lower [saddle].eps_s (now {eps_s:g}; at {_round_down(suggested):.2g} the region "
+            f"covers at most {100 * TARGET_REGION_FRACTION:g} % and reaches no boundary)"
+        )
+    if not fixes:
+        return (
+            f"detection region {' and '.join(what)}: V is flat around the saddle, and no "
+            "eps_s makes the region a small neighbourhood of it; move the obstacles or the "
+            "goal, or use a smaller kappa if it stays certified (nfgen tune-kappa)"
+        )
     return (
         f"detection region {' and '.join(what)}: the escape switches on where V is merely "
-        f"flat, not near the saddle; lower [saddle].eps_s (now {eps_s:g}; try {target:.2g}) "
-        "or raise [gains].kappa (nfgen tune-kappa)"
+        f"flat, not near the saddle; {'; or '.join(fixes)}"
     )

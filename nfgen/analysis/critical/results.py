@@ -39,6 +39,9 @@ class DetectionRegion:
     #: ``area`` over the free space's area, and what to change when it is large or
     #: reaches a boundary (see ``regions.region_warning``).
     free_space_fraction: float = 0.0
+    #: Where the region is too large: the eps_s measured to shrink it to 1 % of the free
+    #: space without reaching a boundary (``regions.suggest_eps_s``), or None.
+    suggested_eps_s: float | None = None
     warning: str | None = None
 
     def as_json(self) -> dict:
@@ -58,6 +61,7 @@ class DetectionRegion:
             "shared_with": [list(q) for q in self.shared_with],
             "reaches_boundary": self.reaches_boundary,
             "free_space_fraction": self.free_space_fraction,
+            "suggested_eps_s": self.suggested_eps_s,
             "warning": self.warning,
         }
 
