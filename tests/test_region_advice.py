@@ -98,3 +98,20 @@ def test_suggest_eps_s_on_a_cone_matches_its_area():
 def test_round_down_to_two_digits(v, want):
     assert _round_down(v) == pytest.approx(want, rel=1e-12)
     assert _round_down(v) <= v
+
+
+def test_tune_kappa_tells_a_flat_world_about_the_beta_scale(tmp_path):
+    """The recommended kappa of the workshop (11) leaves V flat with c = 1 (the case
+    above); the paper's world gets no such note."""
+    import json
+
+    from conftest import run_cli
+
+    res = run_cli("tune-kappa", str(WORKSHOP), "--json")
+    assert res.returncode == 0, res.stderr
+    doc = json.loads(res.stdout)
+    assert doc["recommended"] == 11
+    assert 'beta_scale = "auto"' in doc["beta_scale_hint"]
+    res = run_cli("tune-kappa", "--json")
+    assert res.returncode == 0, res.stderr
+    assert json.loads(res.stdout)["beta_scale_hint"] is None

@@ -37,13 +37,23 @@ def run(args: argparse.Namespace) -> int:
 
     with progress_bar(args, "tune-kappa", estimate=True) as progress:
         result = tune_kappa(world, progress=progress)
-    payload = result.as_json() | {"world": world.name}
+    payload = result.as_json() | {"world": world.name, "beta_scale_hint": None}
+    if result.recommended is not None:
+        # A kappa large enough to be valid may leave V flat over most of the room with a
+        # fixed beta scale: the saddles' detection regions then fill it (critical-points).
+        import dataclasses
+
+        from nfgen.analysis.critical.regions import beta_scale_hint
+
+        gains = dataclasses.replace(world.gains, kappa=float(result.recommended))
+        payload["beta_scale_hint"] = beta_scale_hint(dataclasses.replace(world, gains=gains))
     if target is not None and result.recommended is not None and result.recommended_certified:
         from nfgen.fsio import write_file_atomically
 
         write_file_atomically(target, world_text_with_kappa(data, world.source, result.recommended))
         payload["written"] = {"path": str(target), "kappa": result.recommended}
-    emit(args, payload, render_text(result, world.name, payload.get("written")))
+    text = render_text(result, world.name, payload.get("written"), payload["beta_scale_hint"])
+    emit(args, payload, text)
     if not result.certified:
         print(
             f"nfgen tune-kappa: check failed: no kappa up to {result.tried[-1]['kappa']:g} "
@@ -55,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def render_text(r: Tuning, world: str, written: dict | None) -> str:
+def render_text(r: Tuning, world: str, written: dict | None, hint: str | None = None) -> str:
     lines = []
     if r.kappa is None:
         lines.append(f"world {world}: no certified kappa found")
@@ -87,6 +97,8 @@ def render_text(r: Tuning, world: str, written: dict | None) -> str:
             f"rounded up; {'certified' if r.recommended_certified else 'NOT certified'}): "
             "just above the threshold V is nearly flat where a minimum and a saddle merged"
         )
+        if hint:
+            lines.append(f"  at the recommended kappa V is flat over much of the room: {hint}")
     b = r.sufficient_bound
     value = "-" if b.get("value") is None else f"{b['value']:.6g}"
     lines.append(f"  {b.get('name', 'sufficient bound')}: {value} ({b.get('note', '')})")
