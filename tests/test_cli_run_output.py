@@ -117,6 +117,27 @@ def test_paper_figures_only_for_the_paper_world(seven, capsys) -> None:
     assert {"obstacle_clearance", "workspace_clearance"} <= set(data["experiments"]["1"]["ours"])
 
 
+def test_experiment_takes_the_world_after_the_numbers(seven, capsys) -> None:
+    """"nfgen experiment 1 my.toml" was an argparse error (invalid int value)."""
+    assert cli.main(["experiment", "1", seven]) == 0
+    after = capsys.readouterr().out
+    assert cli.main(["experiment", seven, "1"]) == 0
+    assert capsys.readouterr().out == after
+    assert cli.main(["experiment", "1", seven, seven]) == 2
+    assert "numbered 1-5" in capsys.readouterr().err
+
+
+def test_experiment_says_how_long_a_run_that_did_not_converge_lasted(capsys) -> None:
+    """Reference algorithm in the workshop (tests/data/workshop.toml, c = 1: V is flat):
+    it does not converge; the row says for how long it ran instead of "-"."""
+    from pathlib import Path
+
+    shop = str(Path(__file__).parent / "data" / "workshop.toml")
+    assert cli.main(["experiment", shop, "2"]) == 0
+    row = next(r for r in capsys.readouterr().out.splitlines() if "t_converge" in r)
+    assert re.search(r"ours\s+> \d+(\.\d+)? s$", row), row
+
+
 def test_eval_sympy_prints_u_and_agrees_with_the_generated_c(seven, capsys) -> None:
     pose = ("--pose", "1,0.5,0.3")
     ref = _json(capsys, "eval", seven, *pose)

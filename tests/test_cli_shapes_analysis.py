@@ -99,7 +99,7 @@ def test_critical_points_names_a_spurious_minimum_of_a_shaped_room(room) -> None
     assert "spurious minim" in res.stderr and "tune-kappa" in res.stderr
 
 
-@pytest.mark.parametrize("command", ["verify", "linearize"])
+@pytest.mark.parametrize("command", ["verify"])
 def test_circle_only_tools_refuse_shapes(room, command: str) -> None:
     res = run_cli(command, str(room[14.0]))
     assert res.returncode == 2

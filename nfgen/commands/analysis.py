@@ -45,9 +45,6 @@ def run_linearize(args: argparse.Namespace) -> int:
     from nfgen.analysis.linear import linearize
 
     world = load_world(args.world, args.name)
-    from nfgen.world.shapes import require_circles
-
-    require_circles(world, "nfgen linearize")  # the paper's Sec. 4 analysis, circles only
     if not (args.epsilon > 0):
         raise UsageError(
             "--epsilon", f"{args.epsilon} is not positive", "give a small positive number"

@@ -183,10 +183,8 @@ def setup_experiment(p: argparse.ArgumentParser):
     p.add_argument(
         "numbers",
         nargs="+",
-        type=int,
-        choices=(1, 2, 3, 4, 5),
         metavar="N",
-        help="experiment numbers 1..5",
+        help="experiment numbers 1..5 (before or after the world file)",
     )
     p.add_argument("--plot", metavar="DIR", help="write plots (PNG and SVG) into DIR")
     p.add_argument(
@@ -221,13 +219,17 @@ def run_experiment_cmd(args: argparse.Namespace) -> int:
     from nfgen.experiments.summary import clearances, eps_s_used, is_paper_world
     from nfgen.fsio import check_output_directory
 
-    world_arg = args.world
-    numbers = list(args.numbers)
-    # "nfgen experiment 1 2" parses "1" as the world: take digits back as numbers.
-    if world_arg is not None and world_arg.isdigit():
-        numbers.insert(0, int(world_arg))
-        world_arg = None
-    if any(n not in EXPERIMENTS for n in numbers):
+    # The world file may come before or after the numbers ("nfgen experiment 1 2" parses
+    # "1" as the world, "nfgen experiment 1 my.toml" puts the file among the numbers).
+    tokens = ([] if args.world is None else [args.world]) + list(args.numbers)
+    files = [t for t in tokens if not t.isdigit()]
+    if len(files) > 1:
+        raise UsageError(
+            "N", f"experiments are numbered 1-5, got {', '.join(files)}", "give numbers 1..5"
+        )
+    world_arg = files[0] if files else None
+    numbers = [int(t) for t in tokens if t.isdigit()]
+    if not numbers or any(n not in EXPERIMENTS for n in numbers):
         raise UsageError("N", f"experiments are numbered 1-5, got {numbers}", "give numbers 1..5")
     world = load_world(world_arg, args.name)
     require_generated_shapes(world, "nfgen experiment")
@@ -257,7 +259,10 @@ def run_experiment_cmd(args: argparse.Namespace) -> int:
         figure = f" ({exp.paper['figure']})" if paper_world else ""
         lines.append(f"experiment {n}: {exp.title}{figure}, start {fmt_pose(ours['start'])}")
         for key in (k for k in exp.paper if k not in ("figure", "note")):
-            row = f"  {key:28s} ours {_with_unit(ours.get(key), key):>12s}"
+            value = _with_unit(ours.get(key), key)
+            if key == "t_converge" and ours.get(key) is None:  # say for how long it ran
+                value = f"> {float(res.log['t'][-1]):g} s"
+            row = f"  {key:28s} ours {value:>12s}"
             if paper_world:
                 row += f"   paper {_with_unit(exp.paper[key], key)}"
             lines.append(row)

@@ -1,0 +1,52 @@
+"""``nfgen linearize`` on a shaped world (issue #11): A(q0) is derived in terms of V's
+partials (nfgen.derive.closed_loop), so nothing in it is circle-specific; the partials
+come from the 50-digit reference. Not the paper's world.
+
+Oracle at the goal, independent of nfgen's V: there grad C = 0 and C = 0, so
+H(V) = H(C) beta(g)^(-1/kappa) with H(C) = diag(2, 2, 2) (eq. (5): C = |d|^2 +
+k_w d_theta^2 / (|d|^2 + k_w)) and beta(g) the product of the issue's obstacle functions
+(tests/shaped_worlds.beta_product_mp, mpmath)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import mpmath
+import pytest
+from conftest import run_cli
+from shaped_worlds import beta_product_mp, mixed_world
+
+from nfgen.analysis.linear import linearize
+
+ROOM = str(Path(__file__).parents[1] / "nfgen" / "worlds" / "room.toml")
+
+
+@pytest.mark.parametrize("algorithm", ["new", "reference"])
+def test_goal_partials_match_the_product_of_the_shape_functions(algorithm):
+    world = mixed_world(box_workspace=True)
+    res = linearize(world, world.goal, algorithm)
+    gx, gy, _ = world.goal
+    want = float(2 * beta_product_mp(world, gx, gy) ** (-1 / mpmath.mpf(world.gains.kappa)))
+    for key in ("V_xx", "V_yy", "V_thetatheta"):
+        assert res.partials[key] == pytest.approx(want, rel=1e-12), key
+    assert abs(res.partials["V_xy"]) < 1e-12 * want
+    assert res.residual == 0.0
+    # A(q0) agrees with finite differences of the closed loop (15) itself.
+    assert res.fd_error < 1e-8
+
+
+def test_cli_linearize_runs_on_the_bundled_room():
+    res = run_cli("linearize", ROOM, "--json")
+    assert res.returncode == 0, res.stderr
+    doc = json.loads(res.stdout)
+    assert doc["finite_difference_error"] < 1e-8
+    assert doc["equilibrium_residual"] == 0.0
+    # The paper's rate claim at the goal: the new algorithm's A is the reference's times
+    # its prefactor (eq. (31) has gamma = 1), whatever the obstacles.
+    ref = run_cli("linearize", ROOM, "--algorithm", "reference", "--json")
+    assert ref.returncode == 0, ref.stderr
+    a_new, a_ref = doc["A"], json.loads(ref.stdout)["A"]
+    for rn, rr in zip(a_new, a_ref, strict=True):
+        for vn, vr in zip(rn, rr, strict=True):
+            assert vn == pytest.approx(doc["prefactor"] * vr, rel=1e-9, abs=1e-15)
