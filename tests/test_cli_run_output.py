@@ -118,7 +118,7 @@ def test_paper_figures_only_for_the_paper_world(seven, capsys) -> None:
 
 
 def test_experiment_takes_the_world_after_the_numbers(seven, capsys) -> None:
-    """"nfgen experiment 1 my.toml" was an argparse error (invalid int value)."""
+    """`nfgen experiment 1 my.toml` was an argparse error (invalid int value)."""
     assert cli.main(["experiment", "1", seven]) == 0
     after = capsys.readouterr().out
     assert cli.main(["experiment", seven, "1"]) == 0
