@@ -20,7 +20,7 @@ def setup_sweep(p: argparse.ArgumentParser):
     starts.add_argument(
         "--grid",
         metavar=GRID_HELP,
-        help="starts at the centres of an NX x NY grid over the workspace's bounding square "
+        help="starts at the centres of an NX x NY grid over the workspace's bounding box "
         "(those in the free space), each with NTH headings 2 pi k / NTH in [-pi, pi) "
         "(default 1: theta = 0)",
     )

@@ -18,15 +18,26 @@ _RANDOM_BATCH = 4096  # candidates drawn at a time: N random poses are a prefix 
 # -- start poses ----------------------------------------------------------------------------
 
 
+def grid_bounds(world: World) -> tuple[float, float, float, float]:
+    """The rectangle the grid tiles, (x_min, width, y_min, height): the workspace's
+    bounding box (a circle's bounding square; a box room's exact axis-aligned box,
+    nfgen.world.shapes.workspace_half_extent). As centre - half and 2 half, so that a
+    circle's grid is the same to the bit as before box rooms had their own."""
+    from nfgen.world.shapes import workspace_half_extent
+
+    (cx, cy), (hx, hy) = world.workspace.center, workspace_half_extent(world.workspace)
+    return cx - hx, 2.0 * hx, cy - hy, 2.0 * hy
+
+
 def grid_axes(
     world: World, nx: int, ny: int, nth: int = 1
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The axes of an ``nx`` x ``ny`` x ``nth`` grid of start poses.
 
     Positions are the centres of the ``nx`` x ``ny`` equal cells that tile the
-    workspace's bounding square; headings are ``nth`` values spaced ``2 pi / nth`` apart
-    in [-pi, pi) that include theta = 0 (one heading: theta = 0; two: -pi and 0; four:
-    -pi, -pi/2, 0, pi/2).
+    workspace's bounding box (:func:`grid_bounds`); headings are ``nth`` values spaced
+    ``2 pi / nth`` apart in [-pi, pi) that include theta = 0 (one heading: theta = 0; two:
+    -pi and 0; four: -pi, -pi/2, 0, pi/2).
 
     Parameters
     ----------
@@ -48,10 +59,9 @@ def grid_axes(
             raise ArgumentError(
                 place, f"{place} = {value} is not a positive integer", "give e.g. 40"
             )
-    cx, cy = world.workspace.center
-    r = world.workspace.radius
-    xs = cx - r + (np.arange(nx) + 0.5) * (2.0 * r / nx)
-    ys = cy - r + (np.arange(ny) + 0.5) * (2.0 * r / ny)
+    x0, wx, y0, wy = grid_bounds(world)
+    xs = x0 + (np.arange(nx) + 0.5) * (wx / nx)
+    ys = y0 + (np.arange(ny) + 0.5) * (wy / ny)
     headings = np.sort(np.mod(2.0 * np.pi * np.arange(nth) / nth + np.pi, 2.0 * np.pi) - np.pi)
     return xs, ys, headings
 

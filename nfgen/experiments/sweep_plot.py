@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from nfgen.experiments.plots import draw_world, save_figure
-from nfgen.experiments.starts import grid_axes
+from nfgen.experiments.starts import grid_axes, grid_bounds
 from nfgen.experiments.sweep import TOL, SweepResult
 
 
@@ -66,8 +66,9 @@ def plot_sweep(
         nx, ny, nth = grid
         _, _, headings = grid_axes(world, nx, ny, nth)
         (cx, cy), r = world.workspace.center, world.workspace.radius
-        ix = np.clip(np.round((xy[:, 0] - (cx - r)) / (2 * r / nx) - 0.5).astype(int), 0, nx - 1)
-        iy = np.clip(np.round((xy[:, 1] - (cy - r)) / (2 * r / ny) - 0.5).astype(int), 0, ny - 1)
+        x0, wx, y0, wy = grid_bounds(world)
+        ix = np.clip(np.round((xy[:, 0] - x0) / (wx / nx) - 0.5).astype(int), 0, nx - 1)
+        iy = np.clip(np.round((xy[:, 1] - y0) / (wy / ny) - 0.5).astype(int), 0, ny - 1)
         worst = np.full((ny, nx), -np.inf)
         bad = np.zeros((ny, nx), dtype=bool)
         seen = np.zeros((ny, nx), dtype=bool)
@@ -75,8 +76,8 @@ def plot_sweep(
         np.logical_or.at(bad, (iy, ix), failed)
         seen[iy, ix] = True
         good = np.where(seen & ~bad, worst, np.nan)
-        xe = np.linspace(cx - r, cx + r, nx + 1)
-        ye = np.linspace(cy - r, cy + r, ny + 1)
+        xe = np.linspace(x0, x0 + wx, nx + 1)
+        ye = np.linspace(y0, y0 + wy, ny + 1)
         mesh = ax.pcolormesh(
             xe, ye, np.ma.masked_invalid(good), cmap=cmap, vmin=vmin, vmax=vmax, rasterized=big
         )

@@ -139,6 +139,23 @@ def bounding_circle(o: Shape) -> tuple[tuple[float, float], float]:
     raise TypeError(f"not an obstacle shape: {o!r}")
 
 
+def workspace_half_extent(ws: WorkspaceShape) -> tuple[float, float]:
+    """Half-width and half-height of the workspace's axis-aligned bounding box (about its
+    centre), exact: a circle's radius twice.
+
+    A box room is {|u|^(2p) + |v|^(2p) <= 1} in its frame (u = d_x/a, v = d_y/b) turned by
+    its angle; its extent along a unit w is the support function (|a w_u|^q + |b w_v|^q)^(1/q)
+    with q = 2p / (2p - 1), the dual exponent (Hoelder); w = x, y in the room's frame is
+    (c, -s), (s, c)."""
+    if isinstance(ws, Workspace):
+        return float(ws.radius), float(ws.radius)
+    (a, b), (c, s) = ws.half_size, ws.rotation
+    q = 2.0 * ws.exponent / (2.0 * ws.exponent - 1.0)
+    hx = (abs(a * c) ** q + abs(b * s) ** q) ** (1.0 / q)
+    hy = (abs(a * s) ** q + abs(b * c) ** q) ** (1.0 / q)
+    return hx, hy
+
+
 def outline(shape: Shape | WorkspaceShape, n: int = 256) -> np.ndarray | None:
     """Points (n, 2) on the boundary of a circle, ellipse or box; None for a polynomial
     (draw its zero contour instead)."""
