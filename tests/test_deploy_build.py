@@ -191,3 +191,20 @@ def test_missing_generation_directory_is_one_clear_error(tmp_path: Path) -> None
     assert proc.returncode != 0
     assert f"resolves to {tmp_path / 'gen_nowhere'}, which has no nf_nowhere.h" in proc.stderr
     assert not any(tmp_path.iterdir())  # nothing half-written
+
+
+def test_demo_counts_and_drives_a_shaped_world(tmp_path: Path) -> None:
+    """The workshop (box room, ellipse, box, polynomial, two circles): the demo counts all
+    five obstacles (it printed the circles' 2) and reaches the goal (3, 0.8) in both
+    precisions, with beta_scale = "auto" (with c = 1 V is flat there, test_region_advice)."""
+    text = (Path(__file__).parent / "data" / "workshop.toml").read_text()
+    text = text.replace("kappa = 11.0", 'kappa = 11.0\nbeta_scale = "auto"')
+    (tmp_path / "shop.toml").write_text(text)
+    generate(Path("shop.toml"), Path("gen_shop"), cwd=tmp_path)
+    args = ("CC=gcc", "WORLD=shop", "GEN=gen_shop", "OUT=out")
+    make(*args, "all", cwd=tmp_path)
+    build = build_dir(*args, cwd=tmp_path)
+    for precision in ("double", "float"):
+        out = _demo(build, "shop", precision, "0.5", "-1.8", "0", "40")
+        assert "5 obstacle(s)" in out, out
+        assert _final_distance(out) < 0.01 and "controller errors 0" in out, out

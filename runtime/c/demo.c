@@ -18,6 +18,15 @@
 #define NF_STR_(x) #x
 #define NF_STR(x) NF_STR_(x)
 
+/* Obstacles of every kind: NF_N_OBSTACLES counts the circles, each other kind is a row
+ * count in NF_SHAPE_FIELDS (kind 2 is the box workspace, not an obstacle). */
+#ifdef NF_SHAPE_FIELDS
+#define NF_DEMO_ROWS(field, rows, width, kind) +((kind) == 2 ? 0 : (rows))
+#define NF_DEMO_OBSTACLES (NF_N_OBSTACLES NF_SHAPE_FIELDS(NF_DEMO_ROWS))
+#else
+#define NF_DEMO_OBSTACLES NF_N_OBSTACLES
+#endif
+
 /* Stand-in plant: the unicycle (1), integrated exactly over one period (arc). */
 static void plant_step(double q[3], double v, double w, double dt)
 {
@@ -61,7 +70,7 @@ int main(int argc, char **argv)
         }
     }
     printf("world header %s, %s precision, %d obstacle(s); start (%g, %g, %g), %g s at 100 Hz\n",
-        NF_STR(NF_WORLD_HEADER), NF_IS_FLOAT ? "float" : "double", NF_N_OBSTACLES, q[0], q[1],
+        NF_STR(NF_WORLD_HEADER), NF_IS_FLOAT ? "float" : "double", NF_DEMO_OBSTACLES, q[0], q[1],
         q[2], duration);
     if (nf_params_check(&params) != NF_OK) {
         fprintf(stderr, "invalid parameters (code %d)\n", nf_params_check(&params));
