@@ -88,8 +88,14 @@ def test_suggest_eps_s_on_a_cone_matches_its_area():
     cell = (t[1] - t[0]) ** 2
     free = math.pi
     ij = (n // 2, n // 2)
-    eps = suggest_eps_s(grad, outside, ij, cell, free, 0.9, -1.0)
+    # The curvature passed is wrong on purpose (a linearised guess would give 0.2): the
+    # region measured on the lattice decides.
+    eps = suggest_eps_s(grad, outside, ij, cell, free, 0.9, -4.0)
     assert eps == pytest.approx(math.sqrt(TARGET_REGION_FRACTION), rel=0.02)
+    # Bounded by the rim: with the disc's edge at r = 0.05 no region may reach it.
+    rim = r >= 0.05
+    eps = suggest_eps_s(np.where(rim, np.inf, r), rim, ij, cell, free, 0.9, -1.0)
+    assert eps is not None and eps < 0.05
     # A plateau around the saddle (its whole disc below every eps): nothing helps.
     assert suggest_eps_s(np.where(outside, np.inf, 0.0), outside, ij, cell, free, 0.9, -1.0) is None
 

@@ -278,7 +278,9 @@ def suggest_eps_s(grad, outside, ij, cell, free, eps_s, curvature) -> float | No
     if first is None or not first[0]:
         return None
     size = first[1]
-    while hi > lo * 1.001:
+    for _ in range(80):  # geometric bisection; halving where lo = 0
+        if hi <= lo * 1.001:
+            break
         mid = math.sqrt(lo * hi) if lo > 0.0 else hi / 2.0
         got = _small_enough(grad, outside, ij, mid, limit)
         if got is not None and got[0]:
