@@ -90,7 +90,12 @@ def run_verify(args: argparse.Namespace) -> int:
     world = load_world(args.world, args.name)
     from nfgen.world.shapes import require_circles
 
-    require_circles(world, "nfgen verify")  # the paper's claims, for circles (eqs. 2, 3)
+    require_circles(
+        world,
+        "nfgen verify",
+        " (it checks the paper's formulas and claims, which are about circles: eqs. (2), (3);"
+        " critical-points, linearize, simulate and sweep take every shape)",
+    )
     if args.plot:
         from nfgen.fsio import check_output_directory
 

@@ -181,9 +181,10 @@ def is_circle_world(world: World) -> bool:
     )
 
 
-def require_circles(world: World, what: str) -> None:
+def require_circles(world: World, what: str, why: str = "") -> None:
     """Refuse a world with shaped obstacles or a box workspace where ``what`` supports
-    circles only (issue #11: removed tool by tool as each learns the shapes)."""
+    circles only (issue #11: removed tool by tool as each learns the shapes); ``why``
+    says why, for the user."""
     from nfgen.errors import WorldError
 
     if is_circle_world(world):
@@ -191,7 +192,7 @@ def require_circles(world: World, what: str) -> None:
     kinds = sorted({o.kind for o in world.obstacles} | {f"{world.workspace.kind} workspace"})
     raise WorldError(
         f"{world.source}",
-        f"{what} supports circular obstacles in a circular workspace only; this world has "
-        f"{', '.join(kinds)}",
-        "use circles for now (shapes are issue #11), or another command",
+        f"{what} supports circular obstacles in a circular workspace only{why}; this world "
+        f"has {', '.join(kinds)}",
+        "give it a world of circles, or use another command on this one",
     )
