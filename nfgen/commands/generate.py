@@ -47,6 +47,17 @@ def compare_tree(expected: dict[str, str | bytes], directory: Path) -> list[str]
     return problems
 
 
+def _c_only(directory: Path) -> bool:
+    """Whether the tree's own manifest lists no CasADi file (written with --no-casadi)."""
+    import json
+
+    try:
+        files = json.loads((directory / "manifest.json").read_text())["files"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return False
+    return isinstance(files, dict) and not any(str(f).endswith(".casadi") for f in files)
+
+
 def setup(p: argparse.ArgumentParser):
     add_world_argument(p)
     p.add_argument("--out", metavar="DIR", help="output directory (default: generated/NAME)")
@@ -65,7 +76,8 @@ def setup(p: argparse.ArgumentParser):
     p.add_argument(
         "--no-casadi",
         action="store_true",
-        help="C and manifest only (skips SymPy when the C blocks are cached: fastest regeneration)",
+        help="C and manifest only (skips SymPy when the C blocks are cached: fastest "
+        "regeneration); with --check, checks such a tree",
     )
     add_allow_invalid(p)
     return run
@@ -79,12 +91,6 @@ def run(args: argparse.Namespace) -> int:
     from nfgen import blockcache
     from nfgen.derive.codegen.bundle import generate_files
 
-    if args.check and args.no_casadi:
-        raise UsageError(
-            "--no-casadi",
-            "cannot be combined with --check",
-            "drop --no-casadi: --check compares the whole tree",
-        )
     # Shaped worlds too (#11): the certification handles every obstacle kind.
     verdict = require_valid(world, args)  # cached by the world's content: cheap on repeat
     validity = verdict.manifest_json()
@@ -107,11 +113,19 @@ def run(args: argparse.Namespace) -> int:
             "problems": problems,
         }
         if problems:
-            err = CheckFailed(
-                str(out),
-                f"{len(problems)} generated file(s) are stale",
-                f"run: nfgen generate {args.world or ''} --out {out}".replace("  ", " "),
-            )
+            # The fix regenerates the tree as it was asked for: the same flags. A C-only
+            # tree (docs/deploy.md writes one) checked without --no-casadi lacks the
+            # CasADi files: say how to check it instead.
+            c_only = not args.no_casadi and _c_only(out)
+            flags = "".join(
+                f" {f}" for f, on in (("--no-casadi", args.no_casadi or c_only),
+                                      ("--fixed-gains", args.fixed_gains)) if on
+            )  # fmt: skip
+            cmd = f"nfgen generate {args.world or ''} --out {out}".replace("  ", " ")
+            fix = f"run: {cmd}{flags}"
+            if c_only:
+                fix = f"it was written with --no-casadi; check it with: {cmd} --check{flags}"
+            err = CheckFailed(str(out), f"{len(problems)} generated file(s) are stale", fix)
             return emit_failed(args, payload, "\n".join(problems), err)
         emit(args, payload, f"{out}: up to date ({len(files)} files)")
         return 0
