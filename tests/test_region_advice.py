@@ -15,13 +15,13 @@ import numpy as np
 import pytest
 
 from nfgen.analysis.critical.analyse import analyse_critical_points
-from nfgen.analysis.critical.regions import (
+from nfgen.analysis.critical.region_advice import (
     MAX_REGION_FRACTION,
     TARGET_REGION_FRACTION,
-    _round_down,
-    detection_region,
+    round_down,
     suggest_eps_s,
 )
+from nfgen.analysis.critical.regions import detection_region
 from nfgen.world import parse_world
 
 WORKSHOP = Path(__file__).parent / "data" / "workshop.toml"
@@ -102,8 +102,8 @@ def test_suggest_eps_s_on_a_cone_matches_its_area():
 
 @pytest.mark.parametrize(("v", "want"), [(0.00278, 0.0027), (3.0, 3.0), (1.1e-11, 1.1e-11)])
 def test_round_down_to_two_digits(v, want):
-    assert _round_down(v) == pytest.approx(want, rel=1e-12)
-    assert _round_down(v) <= v
+    assert round_down(v) == pytest.approx(want, rel=1e-12)
+    assert round_down(v) <= v
 
 
 def test_tune_kappa_tells_a_flat_world_about_the_beta_scale(tmp_path):

@@ -1,10 +1,10 @@
 """Saddle detection regions {||grad V|| < eps_s} (Sec. 5.1) in shaped worlds (issue #11).
 
-Their evaluator (nfgen.analysis.critical.plane) computes ||grad V|| and the (x, y) Hessian
-of V (eq. (4)) from the factor terms: checked against the generated C on circle worlds,
-against an independent mpmath V of the shapes' functions (tests/shaped_worlds.py) on
-mixed worlds, and the measured region of a small eps_s against its linearisation
-pi eps_s^2 / |lambda_1 lambda_2|.
+Their evaluator is the world's generated C (nfgen.analysis.critical.regions). It and an
+independent float64 evaluation from the factor terms (tests/plane_oracle.py) are checked
+against each other on circle and shaped worlds, both against an mpmath V of the shapes'
+functions (tests/shaped_worlds.py) on mixed worlds, and the measured region of a small
+eps_s against its linearisation pi eps_s^2 / |lambda_1 lambda_2|.
 """
 
 from __future__ import annotations
@@ -14,10 +14,11 @@ import math
 import mpmath
 import numpy as np
 import pytest
+from plane_oracle import plane_evaluator
 from shaped_worlds import lone_ellipse_world, mixed_world, v_plane_mp
 
 from nfgen.analysis.critical import analyse_critical_points
-from nfgen.analysis.critical.plane import plane_evaluator, shape_area
+from nfgen.analysis.critical.plane import shape_area
 from nfgen.analysis.critical.regions import _batch_evaluator, detection_region
 from nfgen.world.model import Box
 from nfgen.world.shapes import obstacle_beta
@@ -34,10 +35,11 @@ def test_plane_evaluator_equals_the_generated_code_on_circles(paper_world) -> No
     assert np.all(np.abs(o1[ok] - o2[ok]) <= 1e-9 * (np.abs(o1[ok]) + 1e-6 * scale))
 
 
+@pytest.mark.parametrize("evaluator", ["generated C", "oracle"])
 @pytest.mark.parametrize("box_workspace", [False, True])
-def test_plane_evaluator_equals_mpmath_on_shaped_worlds(box_workspace: bool) -> None:
+def test_evaluators_equal_mpmath_on_shaped_worlds(box_workspace: bool, evaluator: str) -> None:
     world = mixed_world(box_workspace)
-    run = plane_evaluator(world)
+    run = _batch_evaluator(world) if evaluator == "generated C" else plane_evaluator(world)
     rng = np.random.default_rng(7)
     mpmath.mp.dps = 40
     checked = 0

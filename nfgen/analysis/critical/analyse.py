@@ -148,9 +148,12 @@ def analyse_critical_points(
     points.sort(key=lambda p: (p.V, p.q))
     t = time.perf_counter()
     if regions:
+        measured: list = []  # saddles in one region share its lattice
         for p in points:
             if p.kind == "saddle":
-                p.detection_region = detection_region(world, p, eps, others=points)
+                p.detection_region = detection_region(
+                    world, p, eps, others=points, measured=measured
+                )
     seconds["regions"] = time.perf_counter() - t
     seconds["total"] = time.perf_counter() - t_start
     return CriticalAnalysis(

@@ -37,10 +37,10 @@ class DetectionRegion:
     shared_with: tuple[tuple[float, float, float], ...] = ()
     reaches_boundary: bool = False
     #: ``area`` over the free space's area, and what to change when it is large or
-    #: reaches a boundary (see ``regions.region_warning``).
+    #: reaches a boundary (see ``region_advice.region_warning``).
     free_space_fraction: float = 0.0
     #: Where the region is too large: the eps_s measured to shrink it to 1 % of the free
-    #: space without reaching a boundary (``regions.suggest_eps_s``), or None.
+    #: space without reaching a boundary (``region_advice.suggest_eps_s``), or None.
     suggested_eps_s: float | None = None
     warning: str | None = None
 
