@@ -43,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
         # fixed beta scale: the saddles' detection regions then fill it (critical-points).
         import dataclasses
 
-        from nfgen.analysis.critical.regions import beta_scale_hint
+        from nfgen.analysis.critical.region_advice import beta_scale_hint
 
         gains = dataclasses.replace(world.gains, kappa=float(result.recommended))
         payload["beta_scale_hint"] = beta_scale_hint(dataclasses.replace(world, gains=gains))

@@ -141,7 +141,7 @@ def bounding_circle(o: Shape) -> tuple[tuple[float, float], float]:
 
 def workspace_half_extent(ws: WorkspaceShape) -> tuple[float, float]:
     """Half-width and half-height of the workspace's axis-aligned bounding box (about its
-    centre), exact: a circle's radius twice.
+    centre), exact; a circle's are its radius.
 
     A box room is {|u|^(2p) + |v|^(2p) <= 1} in its frame (u = d_x/a, v = d_y/b) turned by
     its angle; its extent along a unit w is the support function (|a w_u|^q + |b w_v|^q)^(1/q)
