@@ -13,6 +13,7 @@ import json
 from pathlib import Path
 
 import mpmath
+import numpy as np
 import pytest
 from conftest import run_cli
 from shaped_worlds import beta_product_mp, mixed_world
@@ -22,18 +23,22 @@ from nfgen.analysis.linear import linearize
 ROOM = str(Path(__file__).parents[1] / "nfgen" / "worlds" / "room.toml")
 
 
-@pytest.mark.parametrize("algorithm", ["new", "reference"])
-def test_goal_partials_match_the_product_of_the_shape_functions(algorithm):
+def test_goal_partials_match_the_product_of_the_shape_functions():
     world = mixed_world(box_workspace=True)
-    res = linearize(world, world.goal, algorithm)
     gx, gy, _ = world.goal
     want = float(2 * beta_product_mp(world, gx, gy) ** (-1 / mpmath.mpf(world.gains.kappa)))
-    for key in ("V_xx", "V_yy", "V_thetatheta"):
-        assert res.partials[key] == pytest.approx(want, rel=1e-12), key
-    assert abs(res.partials["V_xy"]) < 1e-12 * want
-    assert res.residual == 0.0
-    # A(q0) agrees with finite differences of the closed loop (15) itself.
-    assert res.fd_error < 1e-8
+    res = {a: linearize(world, world.goal, a) for a in ("new", "reference")}
+    for r in res.values():
+        for key in ("V_xx", "V_yy", "V_thetatheta"):
+            assert r.partials[key] == pytest.approx(want, rel=1e-12), key
+        assert abs(r.partials["V_xy"]) < 1e-12 * want
+        assert r.residual == 0.0
+        # A(q0) agrees with finite differences of the closed loop (15) itself.
+        assert r.fd_error < 1e-8
+    # The paper's rate claim at the goal: the new algorithm's A is the reference's times
+    # its prefactor (eq. (31) has gamma = 1), whatever the obstacles.
+    new, ref = res["new"], res["reference"]
+    assert np.allclose(new.A, new.prefactor * ref.A, rtol=1e-9, atol=1e-15)
 
 
 def test_cli_linearize_runs_on_the_bundled_room():
@@ -42,11 +47,4 @@ def test_cli_linearize_runs_on_the_bundled_room():
     doc = json.loads(res.stdout)
     assert doc["finite_difference_error"] < 1e-8
     assert doc["equilibrium_residual"] == 0.0
-    # The paper's rate claim at the goal: the new algorithm's A is the reference's times
-    # its prefactor (eq. (31) has gamma = 1), whatever the obstacles.
-    ref = run_cli("linearize", ROOM, "--algorithm", "reference", "--json")
-    assert ref.returncode == 0, ref.stderr
-    a_new, a_ref = doc["A"], json.loads(ref.stdout)["A"]
-    for rn, rr in zip(a_new, a_ref, strict=True):
-        for vn, vr in zip(rn, rr, strict=True):
-            assert vn == pytest.approx(doc["prefactor"] * vr, rel=1e-9, abs=1e-15)
+    assert "Traceback" not in res.stderr
