@@ -108,11 +108,9 @@ def measure(base: World, n: int = 64, passes: int = 31, poses: int = 1000) -> di
     except Exception as exc:  # e.g. no shapes in the generated code yet (#11)
         return out | {"skipped": f"{type(exc).__name__}: {exc}"[:200]}
     pts = np.array(free_space_points(circles, poses, seed=n), dtype=float)
-    from nfgen.world.shapes import obstacle_beta, workspace_beta
+    from nfgen.world.shapes import in_free_space
 
-    keep = workspace_beta(mixed.workspace, pts[:, 0], pts[:, 1]) > 0
-    for o in mixed.obstacles:
-        keep &= obstacle_beta(o, pts[:, 0], pts[:, 1]) > 0
+    keep = in_free_space(mixed, pts[:, 0], pts[:, 1])
     pts = np.ascontiguousarray(pts[keep])  # free in both worlds (the shapes are inside)
     res = np.empty((pts.shape[0], 4))
     codes = np.empty(pts.shape[0], dtype=np.intc)

@@ -68,6 +68,14 @@ def workspace_beta(ws: WorkspaceShape, x, y) -> np.ndarray:
     raise TypeError(f"not a workspace shape: {ws!r}")
 
 
+def in_free_space(world: World, x, y) -> np.ndarray:
+    """(x, y) in the open free space: beta_i > 0 for the workspace and every obstacle."""
+    ok = workspace_beta(world.workspace, x, y) > 0
+    for o in world.obstacles:
+        ok &= obstacle_beta(o, x, y) > 0
+    return ok
+
+
 def _superellipse_grad(shape, x, y, sign: float):
     """grad of sign * a b (s^(1/p) - 1) in world coordinates (0 where s = 0)."""
     a, b = shape.axes

@@ -103,8 +103,8 @@ def region_warning(
         what.append(f"covers {100 * fraction:.3g} % of the free space")
     if reaches:
         what.append("reaches a free-space boundary")
-    # The beta scale first: it removes the cause (a flat V) where it applies; an eps_s
-    # that small would need |grad V| resolved far below the float build's accuracy.
+    # The beta scale first: where it applies it removes the cause (a flat V); the eps_s
+    # that would shrink a region of a flat V can be tiny (1e-11 in the workshop at c = 1).
     fixes = [] if beta_hint is None else [beta_hint]
     if suggested is not None:
         fixes.append(

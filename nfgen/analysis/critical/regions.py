@@ -23,6 +23,7 @@ from nfgen.analysis.critical.region_advice import (
 )
 from nfgen.analysis.critical.results import CriticalPoint, DetectionRegion
 from nfgen.world import World
+from nfgen.world.shapes import in_free_space
 
 #: C of the batch evaluator (package data, compiled with the world's generated source).
 _BATCH_SOURCE = "c/critical_batch.c"
@@ -67,16 +68,6 @@ def _batch_evaluator(world: World) -> Callable[[np.ndarray], tuple[np.ndarray, n
     return run
 
 
-def _open_free_space(world: World, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """beta_i > 0 for every factor, in float64 (the issue's shape functions)."""
-    from nfgen.world.shapes import obstacle_beta, workspace_beta
-
-    ok = workspace_beta(world.workspace, x, y) > 0
-    for o in world.obstacles:
-        ok &= obstacle_beta(o, x, y) > 0
-    return ok
-
-
 def free_space_area(world: World) -> float:
     """Area of the free space [m^2] (the obstacles are disjoint and inside)."""
     from nfgen.world.shapes import is_circle_world
@@ -105,7 +96,7 @@ def _region_on_lattice(
     gx, gy = np.meshgrid(xs, ys)  # rows: y, columns: x
     poses = np.column_stack([gx.ravel(), gy.ravel(), np.full(gx.size, q[2])])
     codes, out = evaluate(poses)
-    free = (codes == 0) & _open_free_space(world, poses[:, 0], poses[:, 1])
+    free = (codes == 0) & in_free_space(world, poses[:, 0], poses[:, 1])
     inside = (free & (out[:, 0] < eps)).reshape(n, n)
     hxx, hxy, hyy = out[:, 1], out[:, 2], out[:, 3]
     neg = ((hxx * hyy - hxy * hxy < 0) | (hxx + hyy < 0)).reshape(n, n)
@@ -261,7 +252,7 @@ def detection_region(
     linearised = math.pi * eps_s**2 / abs(l1 * l2)
     suggested = hint = None
     if reaches or area / free > MAX_REGION_FRACTION:
-        ij = (int(np.argmin(np.abs(ys - q[1]))), int(np.argmin(np.abs(xs - q[0]))))
+        ij = lat.index(q)  # the window always holds the saddle
         suggested = suggest_eps_s(grad, outside, ij, cell, free, eps_s, l1 * l2)
         hint = beta_scale_hint(world)
     return DetectionRegion(
