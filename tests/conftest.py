@@ -16,6 +16,10 @@ from nfgen.world import World, default_world, parse_world
 def _hermetic_cache(tmp_path_factory: pytest.TempPathFactory) -> None:
     # Compiled libraries go to a per-run cache, so that tests never load stale builds.
     os.environ.setdefault("NFGEN_CACHE", str(tmp_path_factory.mktemp("nfgen-cache")))
+    # Text is laid out to $COLUMNS when set (nfgen.commands.output); pytest-xdist's workers
+    # set it to 80. The tests assume the plain width unless they set it themselves.
+    os.environ.pop("COLUMNS", None)
+    os.environ.pop("LINES", None)
 
 
 @pytest.fixture(scope="session")
