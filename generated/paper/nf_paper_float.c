@@ -3,9 +3,9 @@
  * World "paper", 4 obstacle(s), float precision.
  * Provenance
  *   nfgen 0.1.0, SymPy 1.14.0
- *   template nf.c.jinja sha256:5b122f2b640580ca73a8eaff0b4afa3ab4821245973e4a6f1eef719399522cb5
+ *   template nf.c.jinja sha256:b4ef762d75480e877c36ae12d53dcee94909a798a09538fb27b0cbd99e0577c3
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:cb16fb243b4dc79210b6d08cf74bf7d83761116291098d05665f8480239dfcfb
+ *   derivation sha256:16b5067f9e2bea6977e6117e2318003a7c58f0bd7df60faa87229f3a4d41dfb3
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power
@@ -381,11 +381,19 @@ static NF_NOINLINE int nf_obstacle_lanes(const float *o_x, const float *o_y,
     return flag == 0.0f;
 }
 
-/* The evaluation. o_x, o_y, o_r: prm's obstacles as separate arrays (centre x, y, radius)
- * for the vectorised pass, or NULL: the exact pass alone, which reads prm itself. */
-static int nf_eval_core(const nf_paper_float_params *prm, const float *o_x,
-    const float *o_y, const float *o_r, const float pose[3],
-    nf_paper_float_eval_out *out)
+/* The vectorised pass's results (eval_packed computes them before nf_eval_core, so that
+ * the call tree of eval, a robot's entry point, holds no lanes and their stack): fast is 1
+ * when no factor was flagged, then the sums, product and exponent of the lanes. */
+typedef struct {
+    int fast;
+    float lsum[5], lprod;
+    int le;
+} nf_lane_result;
+
+/* The evaluation. lanes: the vectorised pass's results (nf_lane_result), or NULL: the
+ * exact pass alone, which reads prm itself. */
+static int nf_eval_core(const nf_paper_float_params *prm, const nf_lane_result *lanes,
+    const float pose[3], nf_paper_float_eval_out *out)
 {
     const float x = pose[0], y = pose[1], theta = pose[2];
     /* Log-derivative sums and product of the factors (all, or all but the nearest). */
@@ -411,15 +419,12 @@ static int nf_eval_core(const nf_paper_float_params *prm, const float *o_x,
         nf_zero(out);
         return NF_PAPER_FLOAT_ERR_PARAMS;
     }
-    fast = 0;
-    if (o_x != NULL) {
-        /* Vectorised pass over the packed obstacles (nf_obstacle_lanes), then the
-         * workspace factor; a factor near its boundary, outside or not finite, or a
-         * product out of range, sends the evaluation to the exact pass below. */
-        float lsum[5], lprod;
-        int le;
-        fast = nf_obstacle_lanes(o_x, o_y, o_r, x, y, lsum, &lprod, &le);
-        if (fast) {
+    fast = lanes != NULL && lanes->fast;
+    if (fast) {
+        /* The workspace factor, then the vectorised pass's sums; a factor near its
+         * boundary, outside or not finite, or a product out of range, sends the
+         * evaluation to the exact pass below. */
+        {
             /* Workspace boundary, eq. (3). */
             const float p_0x = prm->workspace[0];
             const float p_0y = prm->workspace[1];
@@ -469,13 +474,13 @@ static int nf_eval_core(const nf_paper_float_params *prm, const float *o_x,
                 fast = 0; /* outside or not finite: the exact pass says which */
             }
         }
-        S_x += lsum[0];
-        S_y += lsum[1];
-        T_xx += lsum[2];
-        T_xy += lsum[3];
-        T_yy += lsum[4];
-        PROD *= lprod;
-        E += le;
+        S_x += lanes->lsum[0];
+        S_y += lanes->lsum[1];
+        T_xx += lanes->lsum[2];
+        T_xy += lanes->lsum[3];
+        T_yy += lanes->lsum[4];
+        PROD *= lanes->lprod;
+        E += lanes->le;
     }
     if (!fast) {
         /* Pass 1 (exact, scalar): every factor into the sums; note a boundary that is near. */
@@ -820,7 +825,12 @@ static int nf_eval_core(const nf_paper_float_params *prm, const float *o_x,
 int nf_paper_float_eval_packed(const nf_paper_float_packed *pk, const float pose[3],
     nf_paper_float_eval_out *out)
 {
-    return nf_eval_core(&pk->params, pk->obstacle_x, pk->obstacle_y, pk->obstacle_r, pose, out);
+    /* The lanes first, in this frame: nf_eval_core's call tree stays that of eval. Their
+     * arithmetic is branch-free, so a pose eval refuses only gives flagged lanes. */
+    nf_lane_result r;
+    r.fast = nf_obstacle_lanes(pk->obstacle_x, pk->obstacle_y, pk->obstacle_r, pose[0], pose[1],
+        r.lsum, &r.lprod, &r.le);
+    return nf_eval_core(&pk->params, &r, pose, out);
 }
 
 int nf_paper_float_eval(const nf_paper_float_params *prm, const float pose[3],
@@ -828,7 +838,7 @@ int nf_paper_float_eval(const nf_paper_float_params *prm, const float pose[3],
 {
     /* The exact scalar pass alone: no copy of the obstacles, the least stack (a robot's
      * scalar FPU gains nothing from lanes). nf_paper_float_eval_packed vectorises. */
-    return nf_eval_core(prm, NULL, NULL, NULL, pose, out);
+    return nf_eval_core(prm, NULL, pose, out);
 }
 
 /* Physical range checks of params_check, in its order; limits from nfgen/world.py. */

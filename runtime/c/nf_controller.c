@@ -292,14 +292,10 @@ static nf_real nf_escape_reach(const nf_params *p, nf_real a1, nf_real b1)
     return (NF_FABS(a1) + NF_FABS(b1)) * (NF_C(6.283185307179586) / p->w);
 }
 
-/* One step (controller_step); packed: evaluate through eval_packed of packed (whose
- * params are params), or NULL: through eval of params. */
-static int nf_step(nf_controller_state *state, const nf_params *params, const nf_packed *packed,
-    const nf_controller_config *config, const nf_real pose[3], nf_real t, nf_controller_out *out)
+/* A step's checks before the evaluation (controller_step): NF_OK or the error, recorded. */
+static int nf_step_checks(nf_controller_state *state, const nf_params *params,
+    const nf_controller_config *config, nf_real t, nf_controller_out *out)
 {
-    nf_eval_out ev;
-    nf_real v, omega, clearance = NF_C(0.0);
-    int code, in_region = 0, have_clearance = 0;
     const nf_real eps_s = config->eps_s > NF_C(0.0) ? config->eps_s : params->eps_s;
     if (config->algorithm != NF_ALG_NEW && config->algorithm != NF_ALG_REFERENCE) {
         nf_fail(state, out, NF_ERR_CONFIG);
@@ -313,7 +309,19 @@ static int nf_step(nf_controller_state *state, const nf_params *params, const nf
         nf_fail(state, out, NF_ERR_TIME);
         return NF_ERR_TIME;
     }
-    code = packed ? NF_API(eval_packed)(packed, pose, &ev) : nf_eval(params, pose, &ev);
+    return NF_OK;
+}
+
+/* The rest of a step, from the evaluation ev (its code) at pose. The callers evaluate, each
+ * through its own entry point, so that controller_step's call tree (the robot's stack
+ * bound, runtime/mcu.py) holds eval alone, not eval_packed's lanes. */
+static int nf_step(nf_controller_state *state, const nf_params *params,
+    const nf_controller_config *config, const nf_real pose[3], nf_real t, int code,
+    const nf_eval_out *ev, nf_controller_out *out)
+{
+    nf_real v, omega, clearance = NF_C(0.0);
+    int in_region = 0, have_clearance = 0;
+    const nf_real eps_s = config->eps_s > NF_C(0.0) ? config->eps_s : params->eps_s;
     if (code != NF_OK) {
         nf_fail(state, out, code);
         return code;
@@ -325,10 +333,10 @@ static int nf_step(nf_controller_state *state, const nf_params *params, const nf
         return NF_ERR_PARAMS;
     }
     out->min_eig = NF_C(0.0);
-    if (config->saddle_detection && ev.grad_norm < eps_s) {
+    if (config->saddle_detection && ev->grad_norm < eps_s) {
         /* Sec. 5.1: ||grad V|| < eps_s and exactly one negative eigenvalue of H(V). */
         nf_real w[3], vec[9];
-        NF_API(sym3_eig)(ev.hess, w, vec);
+        NF_API(sym3_eig)(ev->hess, w, vec);
         out->min_eig = w[0];
         in_region = w[0] < NF_C(0.0) && w[1] > NF_C(0.0);
         if (in_region && !state->escaping) {
@@ -336,8 +344,8 @@ static int nf_step(nf_controller_state *state, const nf_params *params, const nf
              * itself (grad V = 0) keep the previous direction, else head towards the goal. */
             nf_real nx = vec[0], ny = vec[3];
             const nf_real nn = NF_SQRT(nx * nx + ny * ny);
-            const nf_real slope = nx * ev.grad[0] + ny * ev.grad[1];
-            const nf_real tol = NF_C(1e-9) * ev.grad_norm;
+            const nf_real slope = nx * ev->grad[0] + ny * ev->grad[1];
+            const nf_real tol = NF_C(1e-9) * ev->grad_norm;
             nf_real sgn = NF_C(1.0);
             if (!(nn > NF_C(0.0))) {
                 nx = NF_C(1.0);
@@ -420,17 +428,17 @@ static int nf_step(nf_controller_state *state, const nf_params *params, const nf
         omega = params->a2 * NF_COS(params->w * tau);
         state->escape_steps++;
     } else if (config->algorithm == NF_ALG_NEW) {
-        v = ev.u_new[0];
-        omega = ev.u_new[1];
+        v = ev->u_new[0];
+        omega = ev->u_new[1];
     } else {
-        v = ev.u_ref[0];
-        omega = ev.u_ref[1];
+        v = ev->u_ref[0];
+        omega = ev->u_ref[1];
     }
     NF_API(wheel_speeds)(v, omega, params->wheel_radius, params->track, params->wheel_speed_max,
         config->wheel_scaling, out);
     out->saddle_active = state->escaping;
-    out->V = ev.V;
-    out->grad_norm = ev.grad_norm;
+    out->V = ev->V;
+    out->grad_norm = ev->grad_norm;
     out->error = NF_OK;
     if (!(nf_finite(out->v) && nf_finite(out->omega) && nf_finite(out->omega_r)
             && nf_finite(out->omega_l) && nf_finite(out->omega_r_raw)
@@ -447,11 +455,23 @@ static int nf_step(nf_controller_state *state, const nf_params *params, const nf
 int NF_API(controller_step)(nf_controller_state *state, const nf_params *params,
     const nf_controller_config *config, const nf_real pose[3], nf_real t, nf_controller_out *out)
 {
-    return nf_step(state, params, NULL, config, pose, t, out);
+    nf_eval_out ev;
+    int code = nf_step_checks(state, params, config, t, out);
+    if (code != NF_OK) {
+        return code;
+    }
+    code = nf_eval(params, pose, &ev);
+    return nf_step(state, params, config, pose, t, code, &ev, out);
 }
 
 int NF_API(controller_step_packed)(nf_controller_state *state, const nf_packed *packed,
     const nf_controller_config *config, const nf_real pose[3], nf_real t, nf_controller_out *out)
 {
-    return nf_step(state, &packed->params, packed, config, pose, t, out);
+    nf_eval_out ev;
+    int code = nf_step_checks(state, &packed->params, config, t, out);
+    if (code != NF_OK) {
+        return code;
+    }
+    code = NF_API(eval_packed)(packed, pose, &ev);
+    return nf_step(state, &packed->params, config, pose, t, code, &ev, out);
 }
