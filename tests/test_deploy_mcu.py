@@ -9,7 +9,8 @@ builds the float library (runtime/c/mcu/Makefile); the checks:
   not below what stack painting measures on the emulated core;
 - no .data or .bss (the library has no global state, only const defaults in .text);
 - replay.elf on qemu-system-arm -M mps2-an386 replays a 20 s closed-loop run recorded
-  on the host (2001 poses, the paper's world and the 7-obstacle tests/data/lab7.toml):
+  on the host (2001 poses, the paper's world, the 7-obstacle tests/data/lab7.toml and the
+  shaped tests/data/workshop.toml):
   same codes and saddle flags as the host float build; V, grad V (norm-wise) and the
   wheel speeds (relative to the wheel limit, eqs. (28)-(30)) within 1e-5 of the host
   float build (same code, only libm differs: newlib vs glibc) and within the float
@@ -33,15 +34,25 @@ from nfgen.runtime import mcu
 
 HOST_TOL = 1e-5  # MCU vs host float build
 FLOAT_TARGET = 1e-4  # float vs double, docs/numerics.md ("float grad V <= 1e-4")
-WORLDS = {"paper": (-2.0, -0.48, 1.5), "lab7": tuple(float(v) for v in LAB7_START)}
+#: tests/data/workshop.toml: every shape kind, rotated ones and a rotated box room (whose
+#: unit rotations, rounded to float, the double reference's params_check once refused).
+WORKSHOP = Path(__file__).resolve().parent / "data" / "workshop.toml"
+WORLDS = {
+    "paper": (-2.0, -0.48, 1.5),
+    "lab7": tuple(float(v) for v in LAB7_START),
+    "workshop": (-2.5, -1.5, 0.0),
+}
 
 
 @pytest.fixture(scope="module")
 def builds(tmp_path_factory: pytest.TempPathFactory) -> dict[str, mcu.McuBuild]:
     need_tool(mcu.missing_tools())
     out = tmp_path_factory.mktemp("mcu")
-    gen_lab7 = generate(LAB7, Path("gen_lab7"), cwd=out)
-    gens = {"paper": REPO / "generated" / "paper", "lab7": gen_lab7}
+    gens = {
+        "paper": REPO / "generated" / "paper",
+        "lab7": generate(LAB7, Path("gen_lab7"), cwd=out),
+        "workshop": generate(WORKSHOP, Path("gen_workshop"), cwd=out),
+    }
     return {w: mcu.build(w, gens[w], out / "build", start=WORLDS[w]) for w in WORLDS}
 
 
@@ -67,6 +78,7 @@ def test_float_objects_call_no_double_code(builds: dict[str, mcu.McuBuild], worl
     assert {"expf", "logf", "sqrtf"} <= used  # the float functions are what is called
     # and nothing else of the C library but memset/memcpy: no stdio, no malloc, no errno
     libm_float = {"ceilf", "cosf", "expf", "frexpf", "ldexpf", "log1pf", "logf", "sinf", "sqrtf"}
+    libm_float.add("powf")  # a box's exact nearest factor and params_check (shaped worlds)
     assert used <= libm_float | {"sincosf", "fabsf", "memset", "memcpy"}, used
 
 

@@ -4,11 +4,13 @@
  * the host from the same source, so the two outputs can be compared line by line. Per
  * pose one line: index, controller error code, saddle flag, then V, grad V (3), v, omega,
  * omega_r, omega_l as the hexadecimal bit patterns of the build's nf_real (exact).
- * The double build runs with its parameters rounded to float: the reference at the float
- * build's inputs. On the target, each controller step is bracketed by calls of nf_mark_begin() and
- * nf_mark_end() (an instruction trace counts what lies between, see runtime/mcu.py),
- * and the stack it used is measured by painting: a last line "stack <bytes>".
+ * The double build runs with its parameters rounded to float, each rotation then scaled
+ * back to a unit vector: the reference at the float build's inputs. On the target, each
+ * controller step is bracketed by calls of nf_mark_begin() and nf_mark_end() (an
+ * instruction trace counts what lies between, see runtime/mcu.py), and the stack it used
+ * is measured by painting: a last line "stack <bytes>".
  */
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -76,6 +78,23 @@ static unsigned long stack_used(unsigned int sp)
 }
 #endif
 
+#if !NF_IS_FLOAT && defined(NF_SHAPE_FIELDS)
+/* (c, s) of every rotated shape (NF_SHAPE_FIELDS kind 0: cx, cy, c, s, a, b per row; kind
+ * 2, the box workspace: c, s, a, b) back on the unit circle: rounded to float it is off by
+ * up to ~1e-7, which the double build's params_check (1e-12) refuses as a wrong rotation. */
+#define NF_REPLAY_UNIT(field, rows, width, kind)                                        \
+    if ((kind) != 1) {                                                                  \
+        nf_real *q = (nf_real *)(void *)&params.field;                                 \
+        int r;                                                                          \
+        for (r = 0; r < (rows); ++r) {                                                  \
+            nf_real *cs = q + r * (width) + ((kind) == 2 ? 0 : 2);                      \
+            const nf_real n = sqrt(cs[0] * cs[0] + cs[1] * cs[1]);                      \
+            cs[0] /= n;                                                                 \
+            cs[1] /= n;                                                                 \
+        }                                                                               \
+    }
+#endif
+
 int main(void)
 {
     nf_params params = nf_params_default;
@@ -92,6 +111,9 @@ int main(void)
         for (i = 0; i < sizeof params / sizeof *v; ++i) {
             v[i] = (nf_real)(float)v[i];
         }
+#ifdef NF_SHAPE_FIELDS
+        NF_SHAPE_FIELDS(NF_REPLAY_UNIT)
+#endif
     }
 #endif
     printf("replay %s %s %ld\n", NF_IS_FLOAT ? "float" : "double", NF_BARE_METAL ? "mcu" : "host",
