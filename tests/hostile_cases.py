@@ -95,6 +95,12 @@ def _dangling_link(path: Path) -> None:
     path.symlink_to(path.parent / "does-not-exist.toml")
 
 
+#: What the fix for a missing table offers to paste (the paper world's values).
+PASTE = {
+    "gains": ("kappa = 5.0; k_w = 0.1", "nfgen tune-kappa"),
+    "robot": ("MTracker", "wheel_radius = 0.025; track = 0.145"),
+    "saddle": ("eps_s = 0.01; a1 = 0.25",),
+}
 GAINS_LINE = line_of(BASE, "[gains]")
 KAPPA_LINE = line_of(BASE, "kappa = 5.0")
 EVAL = ("generate", "eval")
@@ -265,6 +271,7 @@ SYNTAX_CASES: list[Case] = [
             drop_table(t),
             f"[{t}]",
             "required table is missing",
+            *PASTE.get(t, ()),
             cli=t in ("gains", "workspace"),
         )
         for t in ("gains", "robot", "saddle", "workspace")

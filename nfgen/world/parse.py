@@ -37,6 +37,20 @@ def default_world() -> World:
     return parse_world(default_world_bytes(), source="paper.toml (bundled)", name="paper")
 
 
+def _missing_table_fix(table: str) -> str:
+    """How to add a missing table: the paper world's values where it has them (ready to
+    paste; kappa then wants `nfgen tune-kappa` for the new world), else its keys."""
+    paper = tomllib.loads(default_world_bytes().decode()).get(table)
+    if table == "workspace" or not isinstance(paper, dict):
+        return f"add a [{table}] table with keys {', '.join(_SCHEMA[table])}"
+    values = "; ".join(f"{k} = {v!r}" for k, v in paper.items())
+    whose = "the MTracker's (the paper's robot)" if table == "robot" else "the paper's"
+    then = (
+        " (then `nfgen tune-kappa FILE --write FILE` certifies kappa)" if table == "gains" else ""
+    )
+    return f"add a [{table}] table, e.g. {whose}: {values}{then}"
+
+
 def world_name_from_filename(filename: str) -> str:
     """A C-identifier world name from a file name: 'My-World.toml' -> 'my_world'."""
     stem = re.sub(r"\.toml$", "", filename.rsplit("/", 1)[-1], flags=re.IGNORECASE)
@@ -150,11 +164,8 @@ def _build(doc: dict, source: str, name: str) -> World:
         )
     for table in _REQUIRED_TABLES:
         if table not in doc:
-            raise WorldError(
-                f"{source}: [{table}]",
-                "required table is missing",
-                f"add a [{table}] table with keys {', '.join(_SCHEMA[table])}",
-            )
+            fix = _missing_table_fix(table)
+            raise WorldError(f"{source}: [{table}]", "required table is missing", fix)
 
     def table_of(key: str) -> dict:
         value = doc.get(key, {})
