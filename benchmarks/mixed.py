@@ -11,6 +11,13 @@ poses, ``packed_batch.c``), on the same free-space poses, their passes interleav
 ``scalar`` adds the same through ``nf_eval`` (the exact scalar pass alone, as the regions'
 batch evaluator calls it), and ``float`` the float build's ``eval_packed`` (the robot's
 precision; poses rounded to float one at a time), reported beside it.
+
+``parts`` splits the difference in the same passes, telescoping: the circle world in the
+box room, then with the ellipses, then the boxes of exponent 2, of 4 and the polynomials
+replaced in turn (the last is the mixed world). Each step's increase per obstacle of its
+kind is what one such shape costs more than a circle with the earlier ones present (the
+ellipses' step also pays for calling the shape lanes at all); the average excess per shape
+that the target would allow is printed beside the measured one.
 """
 
 from __future__ import annotations
@@ -51,13 +58,21 @@ def _inscribed(i: int, o) -> object:
     return o
 
 
-def mixed_world(circles: World) -> World:
-    """The mixed counterpart of a circle world (module doc)."""
+#: The kinds of _inscribed, by i % 5 (0 stays a circle).
+PART_KINDS = {1: "ellipse", 2: "box p=2", 3: "box p=4", 4: "polynomial (quadratic)"}
+
+
+def mixed_world(circles: World, upto: int = 4) -> World:
+    """The mixed counterpart of a circle world (module doc), in the box room; ``upto``:
+    only the kinds 1..upto (i % 5, PART_KINDS) replaced, the others kept as circles."""
     ws = circles.workspace
     room = BoxWorkspace(ws.center, (ws.radius, ws.radius), 2, 0.0)  # holds the disc
-    obstacles = tuple(_inscribed(i, o) for i, o in enumerate(circles.obstacles))
+    obstacles = tuple(
+        _inscribed(i, o) if 0 < i % 5 <= upto else o for i, o in enumerate(circles.obstacles)
+    )
+    suffix = "_mixed" if upto >= 4 else f"_upto{upto}"
     return dataclasses.replace(
-        circles, name=circles.name + "_mixed", workspace=room, obstacles=obstacles
+        circles, name=circles.name + suffix, workspace=room, obstacles=obstacles
     )
 
 
@@ -86,9 +101,12 @@ def _batch(world: World, packed: bool = True, precision: str = "double"):
     return run
 
 
-def measure(base: World, n: int = 64, passes: int = 31, poses: int = 1000) -> dict:
+def measure(
+    base: World, n: int = 64, passes: int = 31, poses: int = 1000, parts: bool = True
+) -> dict:
     """ns per evaluation of V, grad V and H(V) for both worlds, and their ratio; a
-    ``skipped`` reason where the generated code cannot hold the shapes yet."""
+    ``skipped`` reason where the generated code cannot hold the shapes yet; ``parts``: the
+    breakdown by kind (module doc)."""
     from nfgen.analysis.points import free_space_points
     from nfgen.benchmarks.bench import bench_world
 
@@ -105,6 +123,8 @@ def measure(base: World, n: int = 64, passes: int = 31, poses: int = 1000) -> di
             "circles_float": _batch(circles, precision="float"),
             "mixed_float": _batch(mixed, precision="float"),
         }
+        if parts:
+            runs |= {f"part{k}": _batch(mixed_world(circles, k)) for k in range(4)}
     except Exception as exc:  # e.g. no shapes in the generated code yet (#11)
         return out | {"skipped": f"{type(exc).__name__}: {exc}"[:200]}
     pts = np.array(free_space_points(circles, poses, seed=n), dtype=float)
@@ -132,6 +152,22 @@ def measure(base: World, n: int = 64, passes: int = 31, poses: int = 1000) -> di
             times[k][p] = (time.perf_counter() - t) / q.shape[0] * 1e9
     med = {k: float(np.median(v)) for k, v in times.items()}
     ratio = med["mixed"] / med["circles"]
+    if parts:  # telescoping (module doc): part0 the room, part k kinds 1..k, then mixed
+        med["part4"] = med["mixed"]
+        counts = {k: sum(1 for i in range(n) if i % 5 == k) for k in PART_KINDS}
+        shapes = sum(counts.values())
+        room = med["part0"] - med["circles"]
+        out["parts"] = {
+            "room_excess_ns": room,
+            "excess_per_obstacle_ns": {
+                PART_KINDS[k]: (med[f"part{k}"] - med[f"part{k - 1}"]) / counts[k]
+                for k in PART_KINDS
+            },
+            "counts": {PART_KINDS[k]: c for k, c in counts.items()},
+            # The average excess per shape over a circle the target allows, after the room's.
+            "allowed_per_shape_ns": ((TARGET_RATIO - 1.0) * med["circles"] - room) / shapes,
+            "measured_per_shape_ns": (med["mixed"] - med["part0"]) / shapes,
+        }
     return out | {
         "entry_point": "eval_packed",
         "circles_ns": med["circles"],
@@ -173,4 +209,17 @@ def text(row: dict) -> str:
             if "float_ratio" in row
             else ""
         )
+        + (_parts_text(row["parts"]) if "parts" in row else "")
+    )
+
+
+def _parts_text(p: dict) -> str:
+    kinds = ", ".join(
+        f"{k} {v:+.1f} ns (x{p['counts'][k]})" for k, v in p["excess_per_obstacle_ns"].items()
+    )
+    return (
+        "  parts (same passes, replaced in turn): the box room "
+        + f"{p['room_excess_ns']:+.0f} ns; then per obstacle over a circle: {kinds}\n"
+        + f"  the target allows {p['allowed_per_shape_ns']:.1f} ns per shape over a circle (after "
+        + f"the room's); the shapes take {p['measured_per_shape_ns']:.1f} ns\n"
     )

@@ -8,7 +8,7 @@ import numpy as np
 
 from nfgen.analysis.boundary import polylines
 from nfgen.benchmarks.bench import bench_world
-from nfgen.benchmarks.mixed import mixed_world, text
+from nfgen.benchmarks.mixed import PART_KINDS, mixed_world, text
 from nfgen.world import default_world
 from nfgen.world.shapes import workspace_beta
 
@@ -27,6 +27,38 @@ def test_mixed_world_shapes_lie_inside_the_circles_they_replace() -> None:
     t = np.linspace(0, 2 * np.pi, 720)
     rim_x, rim_y = ws.center[0] + ws.radius * np.cos(t), ws.center[1] + ws.radius * np.sin(t)
     assert (workspace_beta(mixed.workspace, rim_x, rim_y) >= -1e-12).all()
+
+
+def test_the_parts_replace_the_kinds_in_turn() -> None:
+    """The breakdown's worlds (benchmarks/mixed.py, parts): the box room with kinds 1..k
+    replaced, each a step from the last, the last the mixed world itself."""
+    circles = bench_world(default_world(), 64)
+    kinds = [o.kind for o in mixed_world(circles).obstacles]
+    for k in range(5):
+        w = mixed_world(circles, k)
+        assert w.workspace == mixed_world(circles).workspace
+        pairs = zip(w.obstacles, circles.obstacles, strict=True)
+        replaced = [i for i, (o, c) in enumerate(pairs) if o is not c]
+        assert replaced == [i for i in range(64) if 0 < i % 5 <= k]
+        assert [o.kind for o in w.obstacles if o.kind != "circle"] == [kinds[i] for i in replaced]
+    assert mixed_world(circles, 4) == mixed_world(circles) and len(PART_KINDS) == 4
+
+
+def test_parts_text() -> None:
+    parts = {
+        "room_excess_ns": 42.0,
+        "excess_per_obstacle_ns": {"ellipse": 5.0, "box p=2": 6.3},
+        "counts": {"ellipse": 13, "box p=2": 13},
+        "allowed_per_shape_ns": 1.58,
+        "measured_per_shape_ns": 5.46,
+    }
+    row = {"n": 64, "kinds": ["box"], "circles_ns": 1000.0, "mixed_ns": 1600.0, "ratio": 1.6,
+           "within_target": False, "target_ratio": 1.5, "passes": 3, "poses": 10,
+           "parts": parts}  # fmt: skip
+    out = text(row)
+    assert "the box room +42 ns; then per obstacle over a circle: ellipse +5.0 ns (x13), " in out
+    assert "box p=2 +6.3 ns (x13)" in out
+    assert "the target allows 1.6 ns per shape over a circle" in out and "take 5.5 ns" in out
 
 
 def test_text_states_the_ratio_and_the_target() -> None:
