@@ -77,7 +77,14 @@ def head_block() -> Block:
     lp = let("lp", LOG_NEAREST + lr)  # log beta
     has_p = let("has_p", sp.StrictGreaterThan(kf, 0))
     t_big = let("t_big", sp.Or(sp.Not(has_p), sp.GreaterThan(la, lp)))
-    e = let("e", sp.Piecewise((sp.exp(-sp.Abs(la - lp)), has_p), (0, True)))
+    # e = min(C^kappa, beta) / max(C^kappa, beta), flushed to 0 below the normal range:
+    # where e is subnormal so is every term it multiplies (q or s below; far from the
+    # goal grad V and H(V) are multiples of q), and subnormal arithmetic costs ~100 cycles
+    # an operation on Intel x86: the float step at N = 256 took the double's time
+    # (docs/performance.md). The outputs move by less than the smallest normal number
+    # times the goal terms.
+    e_raw = let("e_raw", sp.Piecewise((sp.exp(-sp.Abs(la - lp)), has_p), (0, True)))
+    e = let("e", sp.Piecewise((e_raw, sp.GreaterThan(e_raw, TINY)), (0, True)))
     m = let("m", sp.Piecewise((sp.Max(la, lp), has_p), (la, True)))
     inv = let("inv", 1 / (1 + e))
     s = let("s", sp.Piecewise((1, t_big), (e, True)) * inv)  # C^kappa / D

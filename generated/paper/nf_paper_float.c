@@ -5,7 +5,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.c.jinja sha256:b4ef762d75480e877c36ae12d53dcee94909a798a09538fb27b0cbd99e0577c3
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:16b5067f9e2bea6977e6117e2318003a7c58f0bd7df60faa87229f3a4d41dfb3
+ *   derivation sha256:c2cb19a90efef8f99ab969a94b59fa7ae406b015152a6478178ed0aa9631e99a
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power
@@ -758,7 +758,8 @@ static int nf_eval_core(const nf_paper_float_params *prm, const nf_lane_result *
         const float lp = LK + lR;
         const int has_p = k_f > 0.0f;
         const int t_big = la >= lp || !has_p;
-        const float e = ((has_p) ? (expf(-fabsf(la - lp))) : (0.0f));
+        const float e_raw = ((has_p) ? (expf(-fabsf(la - lp))) : (0.0f));
+        const float e = ((NF_TINY <= e_raw) ? (e_raw) : (0.0f));
         const float m = ((has_p) ? (((la) > (lp) ? (la) : (lp))) : (la));
         const float inv = 1.0f/(e + 1.0f);
         const float s = inv*((t_big) ? (1.0f) : (e));

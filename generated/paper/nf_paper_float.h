@@ -8,7 +8,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.h.jinja sha256:d7f9ef4a4f38b201c35727042c84cb4314d1e1b8534cd2725352ee129570a354
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:16b5067f9e2bea6977e6117e2318003a7c58f0bd7df60faa87229f3a4d41dfb3
+ *   derivation sha256:c2cb19a90efef8f99ab969a94b59fa7ae406b015152a6478178ed0aa9631e99a
  */
 #ifndef NF_PAPER_FLOAT_H
 #define NF_PAPER_FLOAT_H
