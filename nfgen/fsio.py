@@ -226,7 +226,17 @@ def replace_directory(target: Path, files: Mapping[str, bytes | str]) -> None:
                 os.fsync(fh.fileno())
         os.chmod(tmp, 0o755)
         _fsync_dir(tmp)
-        if target.exists():
+        published = False
+        if not target.exists():
+            try:
+                os.rename(tmp, target)
+                published = True
+            except OSError as exc:
+                # Another process published target since the test (two runs generating
+                # the same cached bundle): swap ours in, as below.
+                if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST):
+                    raise
+        if not published:
             if _exchange(tmp, target):
                 shutil.rmtree(tmp)  # now holds the old tree
             else:
@@ -240,8 +250,6 @@ def replace_directory(target: Path, files: Mapping[str, bytes | str]) -> None:
                         os.rename(old, target)
                         raise
                 shutil.rmtree(old)
-        else:
-            os.rename(tmp, target)
         _fsync_dir(target.parent)
     except BaseException:
         # Every temporary sibling of this process goes, also one whose creation an
