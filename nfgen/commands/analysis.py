@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from nfgen.cli import add_world_argument, emit, emit_failed, load_world, parse_numbers
-from nfgen.commands.output import fmt_pose
+from nfgen.commands.output import fmt_pose, plot_directory
 from nfgen.errors import CheckFailed, UsageError
 
 
@@ -96,10 +96,7 @@ def run_verify(args: argparse.Namespace) -> int:
         " (it checks the paper's formulas and claims, which are about circles: eqs. (2), (3);"
         " critical-points, linearize, simulate and sweep take every shape)",
     )
-    if args.plot:
-        from nfgen.fsio import check_output_directory
-
-        check_output_directory(Path(args.plot), "--plot")
+    plot_directory(args.plot, "the sweeps' PNG and SVG figures")
     with progress_bar(args, "verify") as progress:
         verdicts = run_all(world, progress, thorough=args.thorough)
     failed = [v for v in verdicts if not v.derivation_ok]

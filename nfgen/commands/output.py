@@ -16,6 +16,7 @@ import io
 import os
 import sys
 from collections.abc import Iterator
+from pathlib import Path
 from typing import IO
 
 from rich import box
@@ -145,3 +146,26 @@ def progress_bar(
             bar.update(task, completed=done, total=total, description=f"{what}: {label}{tail}")
 
         yield update
+
+
+#: Suffixes that say a --plot argument was meant as a file, not the directory it names.
+_FIGURE_SUFFIXES = (".png", ".svg", ".pdf", ".jpg", ".jpeg")
+
+
+def plot_directory(arg: str | None, files: str) -> Path | None:
+    """The --plot directory (checked before any work), or None without --plot. A name
+    ending like a figure file is refused: it would become a directory of that name.
+    ``files``: what goes into the directory, for the message."""
+    if not arg:
+        return None
+    from nfgen.errors import UsageError
+    from nfgen.fsio import check_output_directory
+
+    path = Path(arg)
+    if path.suffix.lower() in _FIGURE_SUFFIXES and not path.is_dir():
+        raise UsageError(
+            "--plot",
+            f"takes a directory, and {arg!r} looks like a file name",
+            f"give a directory, e.g. --plot {path.with_suffix('') or 'plots'}: {files} go into it",
+        )
+    return check_output_directory(path, "--plot")

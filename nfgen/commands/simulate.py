@@ -7,7 +7,7 @@ from pathlib import Path
 
 from nfgen.cli import add_world_argument, emit, load_world, parse_numbers
 from nfgen.commands.gate import add_allow_invalid, require_valid
-from nfgen.commands.output import fmt_pose
+from nfgen.commands.output import fmt_pose, plot_directory
 from nfgen.errors import UsageError
 
 #: Text output of a run: JSON key, label, unit.
@@ -129,13 +129,12 @@ def saddle_option(text: str | None) -> tuple[bool, float | None]:
 
 def run_simulate(args: argparse.Namespace) -> int:
     from nfgen.experiments.summary import eps_s_used, run_summary
-    from nfgen.fsio import check_output_directory
     from nfgen.runtime.sim import SimOptions, simulator
     from nfgen.world import clearance_violation, free_space_violation
 
     world = load_world(args.world, args.name)
     require_generated_shapes(world, "nfgen simulate")
-    plot_dir = check_output_directory(Path(args.plot), "--plot") if args.plot else None
+    plot_dir = plot_directory(args.plot, "simulate.png and simulate.svg")
     start = parse_numbers(args.start, 3, "--start", "X,Y,THETA, e.g. --start -2,-0.48,1.5")
     why = free_space_violation(world, start) or clearance_violation(world, start)
     if why:
@@ -217,7 +216,6 @@ def run_experiment_cmd(args: argparse.Namespace) -> int:
     from nfgen.commands.output import progress_bar
     from nfgen.experiments.experiments import EXPERIMENTS, run_experiment
     from nfgen.experiments.summary import clearances, eps_s_used, is_paper_world
-    from nfgen.fsio import check_output_directory
 
     # The world file may come before or after the numbers ("nfgen experiment 1 2" parses
     # "1" as the world, "nfgen experiment 1 my.toml" puts the file among the numbers).
@@ -234,7 +232,7 @@ def run_experiment_cmd(args: argparse.Namespace) -> int:
     world = load_world(world_arg, args.name)
     require_generated_shapes(world, "nfgen experiment")
     require_valid(world, args)
-    plot_dir = check_output_directory(Path(args.plot), "--plot") if args.plot else None
+    plot_dir = plot_directory(args.plot, "the experiments' PNG and SVG figures")
     paper_world = is_paper_world(world)
     results, lines = {}, []
     if not paper_world:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import math
-from pathlib import Path
 
 from nfgen.cli import add_world_argument, emit, load_world
 from nfgen.commands.gate import add_allow_invalid, require_valid
@@ -102,11 +101,10 @@ def run_sweep_cmd(args: argparse.Namespace) -> int:
     require_generated_shapes(world, "nfgen sweep")
     require_valid(world, args)
 
-    from nfgen.commands.output import progress_bar
+    from nfgen.commands.output import plot_directory, progress_bar
     from nfgen.experiments.starts import grid_starts, random_starts
     from nfgen.experiments.sweep import run_sweep
     from nfgen.experiments.sweep_plot import plot_sweep
-    from nfgen.fsio import check_output_directory
     from nfgen.runtime.sim import SimOptions
 
     options = SimOptions(
@@ -121,7 +119,7 @@ def run_sweep_cmd(args: argparse.Namespace) -> int:
         starts = random_starts(world, args.random, args.seed)
         how = {"kind": "random", "seed": args.seed}
 
-    plot_dir = check_output_directory(Path(args.plot), "--plot") if args.plot else None
+    plot_dir = plot_directory(args.plot, "sweep.png and sweep.svg")
     if args.scheduler:
         client = _connect(args.scheduler)
         try:
