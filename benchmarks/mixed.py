@@ -16,8 +16,9 @@ precision; poses rounded to float one at a time), reported beside it.
 box room, then with the ellipses, then the boxes of exponent 2, of 4 and the polynomials
 replaced in turn (the last is the mixed world). Each step's increase per obstacle of its
 kind is what one such shape costs more than a circle with the earlier ones present (the
-ellipses' step also pays for calling the shape lanes at all); the average excess per shape
-that the target would allow is printed beside the measured one.
+ellipses' step also pays for calling the shape lanes at all, and the boxes of exponent 2
+take back the room's scalar cost: the room joins their lanes, render.room_lane_key); the
+average excess per shape that the target would allow is printed beside the measured one.
 """
 
 from __future__ import annotations

@@ -20,6 +20,7 @@ from shaped_worlds import room_world
 from nfgen.benchmarks.mixed import mixed_world
 from nfgen.benchmarks.packed import PackedEval
 from nfgen.derive import stable_shapes
+from nfgen.derive.codegen import layout
 from nfgen.derive.codegen.c import render
 from nfgen.derive.stable_shapes import INVERSE_ROOT_STEPS, PACKED, fast_block, inverse_root
 from nfgen.derive.symbols import x, y
@@ -110,9 +111,21 @@ def test_packed_width_and_padding() -> None:
 
 
 WORLDS = {
-    "bench_mixed": lambda: mixed_world(_bench_circles()),
-    "mixed_box": mixed_box_world,
+    "bench_mixed": lambda: mixed_world(_bench_circles()),  # the box room in the box2 lanes
+    "mixed_box": mixed_box_world,  # a room of exponent 2, boxes of 3: the room scalar
+    "room": room_world,  # the room of exponent 4 in the box4 lanes, beside a box6 group
 }
+
+
+def test_the_box_room_joins_the_lanes_of_its_exponent_only() -> None:
+    """render.room_lane_key: the box group of the room's exponent takes the room as one
+    more entry (its lanes' length grows by one, its padding by none here)."""
+    bench, box, room = (WORLDS[k]() for k in WORLDS)
+    assert [render.room_lane_key(w) for w in (bench, box, room)] == ["box2", None, "box4"]
+    assert render.room_lane_key(default_world()) is None
+    groups = {g.key: g for g in layout.groups(room)}
+    assert render.lane_count(room, groups["box4"]) == groups["box4"].count + 1
+    assert render.lane_count(room, groups["box6"]) == groups["box6"].count
 
 
 def _bench_circles():

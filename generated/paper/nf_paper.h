@@ -6,9 +6,9 @@
  *
  * Provenance
  *   nfgen 0.1.0, SymPy 1.14.0
- *   template nf.h.jinja sha256:d7f9ef4a4f38b201c35727042c84cb4314d1e1b8534cd2725352ee129570a354
+ *   template nf.h.jinja sha256:0f733afdcba24278b5641c0744eb057721d48ad7a6fc6e82e5d330aa01126e9a
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:c2cb19a90efef8f99ab969a94b59fa7ae406b015152a6478178ed0aa9631e99a
+ *   derivation sha256:c5b8e34089b355d142f49bd7b89f03ce08d8aefddca6622a5a9326d3a275fb2b
  */
 #ifndef NF_PAPER_H
 #define NF_PAPER_H

@@ -143,7 +143,15 @@ def printed_shape_blocks(precision: Precision, keys: tuple[str, ...], workspace:
         block = stable_shapes.fast_block(workspace, "workspace", bits, scalar=True)
         src = {WORKSPACE_BOX[0]: "prm->workspace[0]", WORKSPACE_BOX[1]: "prm->workspace[1]"}
         src |= {s: f"prm->workspace_box[{i}]" for i, s in enumerate(WORKSPACE_BOX[2:])}
+        # The room's stable_shapes.PACKED values, a b negated: in a box group's lanes its
+        # factor a b (t - 1) is then beta_0 = a b (1 - t), with the same den.
+        ws_vals = stable_shapes.packed_values("workspace")
+        ws_pack = [
+            printer.doprint(v.xreplace({s: sp.Symbol(src[s]) for s in src})) for v in ws_vals
+        ]
+        ws_pack[-1] = f"-({ws_pack[-1]})"
         out["workspace_box"] = {
+            "pack": ws_pack,
             "p1": print_block(block, printer, "w", {n: f"const {real} w_{n}" for n in names}, real),
             "p2": print_block(
                 _no_den(block), printer, "w", {n: f"const {real} w_{n}" for n in names}, real

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import struct
 from typing import Literal
 
@@ -15,6 +16,8 @@ def to_float32(v: float) -> float:
 def float32_literal(value: float) -> str:
     """The shortest decimal that reads back as the float32 nearest ``value``, with ``f``."""
     target = to_float32(value)
+    if target == 0.0:  # int() would drop the sign of -0.0 (pack's -s/b at s = 0 keeps it)
+        return "-0.0f" if math.copysign(1.0, target) < 0 else "0.0f"
     if target == int(target) and abs(target) < 2.0**24:
         return f"{int(target)}.0f"
     for digits in range(1, 10):

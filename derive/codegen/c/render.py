@@ -119,24 +119,39 @@ def padded_count(count: int, precision: Precision) -> int:
     return -(-count // lanes) * lanes
 
 
+def room_lane_key(world: World) -> str | None:
+    """The shape group whose lanes also take the box room (docs/performance.md): the box
+    group of the room's exponent, if the world has one; None: the room stays scalar."""
+    if world.workspace.kind != "box":
+        return None
+    key = f"box{world.workspace.exponent}"
+    return key if any(g.key == key for g in layout.groups(world)) else None
+
+
+def lane_count(world: World, group: layout.Group) -> int:
+    """The entries of a group's lanes before the padding: its obstacles, and the room."""
+    return group.count + (group.key == room_lane_key(world))
+
+
 def packed_shape_arrays(world: World, precision: Precision) -> list[tuple[str, int, int]]:
     """The shape groups' arrays of the packed struct after obstacle_r, in order:
     (field, rows, padded length) (the ctypes mirror, benchmarks/packed.py)."""
     out = []
     for g in layout.groups(world):
         rows = g.width if g.key.startswith("polynomial") else PACKED_WIDTH
-        out.append((f"{g.field}_soa", rows, padded_count(g.count, precision)))
+        out.append((f"{g.field}_soa", rows, padded_count(lane_count(world, g), precision)))
     return out
 
 
 def _packed_rows(
-    group: layout.Group, rows: list, precision: Precision, shapes: dict
+    group: layout.Group, rows: list, precision: Precision, shapes: dict, room: list | None = None
 ) -> list[list[float]]:
     """A group's arrays in the packed struct (packed_default): the transposed
     coefficients of a polynomial; an ellipse's or box's stable_shapes.PACKED values,
     rounded as ``pack`` computes them in this precision (c/a, s/a, -s/b, c/b, a b: one
     operation on two floats, computed in double and rounded once more to float, is
-    correctly rounded)."""
+    correctly rounded); ``room``: the box room's (cx, cy, c, s, a, b), after the
+    obstacles with a b negated (room_lane_key)."""
 
     def rnd(v: float) -> float:
         return struct.unpack("f", struct.pack("f", v))[0] if precision == "float" else v
@@ -149,8 +164,11 @@ def _packed_rows(
             [cx, cy, rnd(c / a), rnd(s / a), rnd(-s / b), rnd(c / b), rnd(a * b)]
             for cx, cy, c, s, a, b in q
         ]
+    if room is not None:
+        cx, cy, c, s, a, b = (rnd(float(v)) for v in room)
+        cols.append([cx, cy, rnd(c / a), rnd(s / a), rnd(-s / b), rnd(c / b), -rnd(a * b)])
     pad = [float(v) for v in shapes["groups"][group.key]["pad"]]
-    cols += [pad] * (padded_count(group.count, precision) - group.count)
+    cols += [pad] * (padded_count(len(cols), precision) - len(cols))
     return [list(col) for col in zip(*cols, strict=True)]
 
 
@@ -174,6 +192,11 @@ def render_c(
         from nfgen.derive.codegen.c.emit_shapes import printed_shape_blocks
 
         shapes = printed_shape_blocks(precision, tuple(g.key for g in groups), ws_key)
+    room_key = room_lane_key(world)
+    room = None
+    if room_key is not None:
+        values = layout.param_values(world)
+        room = [*values["workspace"][:2], *values["workspace_box"]]
     gains = {g: getattr(world.gains, g) for g in GAIN_NAMES} if fixed_gains else {}
     unpack = {k: _fold_gains(v, gains, precision) for k, v in printed["unpack"].items()}
     context = {
@@ -194,11 +217,19 @@ def render_c(
                 "count": g.count,
                 "width": g.width,
                 "size": g.count * g.width,
-                "padded": padded_count(g.count, precision),
-                "soa": _packed_rows(g, layout.param_values(world)[g.field], precision, shapes),
+                "padded": padded_count(lane_count(world, g), precision),
+                "room": g.key == room_key,
+                "soa": _packed_rows(
+                    g,
+                    layout.param_values(world)[g.field],
+                    precision,
+                    shapes,
+                    room if g.key == room_key else None,
+                ),
             }
             for i, g in enumerate(groups, start=1)
         ],
+        "room_lanes": room_key,
         "factor_names": list(FACTOR_NAMES),
         "ws_exponent": getattr(world.workspace, "exponent", 0),
         "poly_discs": [
