@@ -5,7 +5,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.c.jinja sha256:57bdee84c273ae1da8f3daf3377e6663f0f854f922f880b05123bbf074cecec2
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:c5b8e34089b355d142f49bd7b89f03ce08d8aefddca6622a5a9326d3a275fb2b
+ *   derivation sha256:cdb292e3905295875745e5d860c003bdf195eba74f3ac28358a10bd4f15fc348
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power

@@ -292,11 +292,17 @@ static nf_real nf_escape_reach(const nf_params *p, nf_real a1, nf_real b1)
     return (NF_FABS(a1) + NF_FABS(b1)) * (NF_C(6.283185307179586) / p->w);
 }
 
+/* The saddle threshold of a step: the config's when set, else the world's. */
+static nf_real nf_eps_s(const nf_controller_config *config, const nf_params *params)
+{
+    return config->eps_s > NF_C(0.0) ? config->eps_s : params->eps_s;
+}
+
 /* A step's checks before the evaluation (controller_step): NF_OK or the error, recorded. */
 static int nf_step_checks(nf_controller_state *state, const nf_params *params,
     const nf_controller_config *config, nf_real t, nf_controller_out *out)
 {
-    const nf_real eps_s = config->eps_s > NF_C(0.0) ? config->eps_s : params->eps_s;
+    const nf_real eps_s = nf_eps_s(config, params);
     if (config->algorithm != NF_ALG_NEW && config->algorithm != NF_ALG_REFERENCE) {
         nf_fail(state, out, NF_ERR_CONFIG);
         return NF_ERR_CONFIG;
@@ -321,7 +327,7 @@ static int nf_step(nf_controller_state *state, const nf_params *params,
 {
     nf_real v, omega, clearance = NF_C(0.0);
     int in_region = 0, have_clearance = 0;
-    const nf_real eps_s = config->eps_s > NF_C(0.0) ? config->eps_s : params->eps_s;
+    const nf_real eps_s = nf_eps_s(config, params);
     if (code != NF_OK) {
         nf_fail(state, out, code);
         return code;

@@ -156,17 +156,13 @@ def _packed_rows(
     def rnd(v: float) -> float:
         return struct.unpack("f", struct.pack("f", v))[0] if precision == "float" else v
 
+    def packed(cx, cy, c, s, a, b, sign: float = 1.0) -> list[float]:
+        return [cx, cy, rnd(c / a), rnd(s / a), rnd(-s / b), rnd(c / b), sign * rnd(a * b)]
+
     q = [[rnd(float(v)) for v in row] for row in rows]
-    if group.key.startswith("polynomial"):
-        cols = q
-    else:
-        cols = [
-            [cx, cy, rnd(c / a), rnd(s / a), rnd(-s / b), rnd(c / b), rnd(a * b)]
-            for cx, cy, c, s, a, b in q
-        ]
+    cols = q if group.key.startswith("polynomial") else [packed(*r) for r in q]
     if room is not None:
-        cx, cy, c, s, a, b = (rnd(float(v)) for v in room)
-        cols.append([cx, cy, rnd(c / a), rnd(s / a), rnd(-s / b), rnd(c / b), -rnd(a * b)])
+        cols.append(packed(*(rnd(float(v)) for v in room), sign=-1.0))
     pad = [float(v) for v in shapes["groups"][group.key]["pad"]]
     cols += [pad] * (padded_count(len(cols), precision) - len(cols))
     return [list(col) for col in zip(*cols, strict=True)]
@@ -192,11 +188,9 @@ def render_c(
         from nfgen.derive.codegen.c.emit_shapes import printed_shape_blocks
 
         shapes = printed_shape_blocks(precision, tuple(g.key for g in groups), ws_key)
+    values = layout.param_values(world)
     room_key = room_lane_key(world)
-    room = None
-    if room_key is not None:
-        values = layout.param_values(world)
-        room = [*values["workspace"][:2], *values["workspace_box"]]
+    room = None if room_key is None else [*values["workspace"][:2], *values["workspace_box"]]
     gains = {g: getattr(world.gains, g) for g in GAIN_NAMES} if fixed_gains else {}
     unpack = {k: _fold_gains(v, gains, precision) for k, v in printed["unpack"].items()}
     context = {
@@ -221,7 +215,7 @@ def render_c(
                 "room": g.key == room_key,
                 "soa": _packed_rows(
                     g,
-                    layout.param_values(world)[g.field],
+                    values[g.field],
                     precision,
                     shapes,
                     room if g.key == room_key else None,
@@ -255,7 +249,7 @@ def render_c(
         "param_fields": layout.param_fields(world),
         "out_fields": layout.OUT_FIELDS,
         "return_codes": layout.RETURN_CODES,
-        "values": layout.param_values(world),
+        "values": values,
         "unpack": unpack,
         "fixed_gains": gains,
         "lanes": LANES[precision],
