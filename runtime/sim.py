@@ -22,7 +22,7 @@ from nfgen.runtime.bindings import fill_params, generated_sources, struct_type
 from nfgen.runtime.build import FLOAT_FLAGS, build_shared, load
 from nfgen.world import World
 
-RUNTIME_SOURCES = ("nf_controller.c", "nf_controller.h", "nf_sim.c", "nf_sim.h")
+RUNTIME_SOURCES = ("nf_controller.c", "nf_controller.h", "nf_sim.c", "nf_sim.h", "nf_strict_fp.h")
 ALGORITHMS = {"new": 0, "reference": 1}
 LOG_DOUBLE = (
     "t",

@@ -8,7 +8,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.h.jinja sha256:0f733afdcba24278b5641c0744eb057721d48ad7a6fc6e82e5d330aa01126e9a
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:cdb292e3905295875745e5d860c003bdf195eba74f3ac28358a10bd4f15fc348
+ *   derivation sha256:68d4ccb75fe113daefc1627f72441d1740b7eea9cb01e8735fc9e38521f5b7d2
  */
 #ifndef NF_PAPER_H
 #define NF_PAPER_H

@@ -3,9 +3,9 @@
  * World "paper", 4 obstacle(s), float precision.
  * Provenance
  *   nfgen 0.1.0, SymPy 1.14.0
- *   template nf.c.jinja sha256:57bdee84c273ae1da8f3daf3377e6663f0f854f922f880b05123bbf074cecec2
+ *   template nf.c.jinja sha256:2af98160d1263420f266b4d68b34ffdf78fef55b9e2fbce2fdf8fd7f688ba812
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:cdb292e3905295875745e5d860c003bdf195eba74f3ac28358a10bd4f15fc348
+ *   derivation sha256:68d4ccb75fe113daefc1627f72441d1740b7eea9cb01e8735fc9e38521f5b7d2
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power
@@ -20,6 +20,16 @@
 #include <string.h>
 
 #include "nf_paper_float.h"
+
+/* No FMA contraction (docs/deploy.md): the error-free products and the exact passes need
+ * every product rounded. GCC contracts by default outside -std=c99/c11 (gnu modes) and
+ * ignores the standard pragma, so it gets its own; clang and other C99 compilers honour
+ * the standard one (clang's -ffp-contract=fast overrides both: do not use it). */
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC optimize("fp-contract=off")
+#else
+#pragma STDC FP_CONTRACT OFF
+#endif
 
 #define NF_TINY FLT_MIN
 #define NF_HUGE FLT_MAX

@@ -94,7 +94,7 @@ LIB_D = $(BUILD)/libnf_$(WORLD).a
 LIB_F = $(BUILD)/libnf_$(WORLD)_float.a
 DEMO_D = $(BUILD)/demo_$(WORLD)
 DEMO_F = $(BUILD)/demo_$(WORLD)_float
-HDRS = $(HERE)/nf_controller.h $(STAMP)
+HDRS = $(HERE)/nf_controller.h $(HERE)/nf_strict_fp.h $(STAMP)
 
 all: $(LIB_D) $(LIB_F) $(DEMO_D) $(DEMO_F)
 lib: $(LIB_D) $(LIB_F)

@@ -1,4 +1,6 @@
 /* nf_controller.c - see nf_controller.h. Hand-written C99, both precisions from this source. */
+#include "nf_strict_fp.h"
+
 #include <float.h>
 #include <math.h>
 #include <stddef.h>

@@ -1,4 +1,6 @@
 /* nf_sim.c - see nf_sim.h. */
+#include "nf_strict_fp.h"
+
 #include <math.h>
 
 #include "nf_sim.h"
