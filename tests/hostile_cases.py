@@ -97,9 +97,9 @@ def _dangling_link(path: Path) -> None:
 
 #: What the fix for a missing table offers to paste (the paper world's values).
 PASTE = {
-    "gains": ("kappa = 5.0; k_w = 0.1", "nfgen tune-kappa"),
-    "robot": ("MTracker", "wheel_radius = 0.025; track = 0.145"),
-    "saddle": ("eps_s = 0.01; a1 = 0.25",),
+    "gains": ("gains = { kappa = 5.0, k_w = 0.1", "nfgen tune-kappa"),
+    "robot": ("MTracker", "robot = { wheel_radius = 0.025, track = 0.145"),
+    "saddle": ("saddle = { eps_s = 0.01, a1 = 0.25",),
 }
 GAINS_LINE = line_of(BASE, "[gains]")
 KAPPA_LINE = line_of(BASE, "kappa = 5.0")

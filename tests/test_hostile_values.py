@@ -6,6 +6,7 @@ means: exit 2, one ``nfgen CMD: error: PLACE: PROBLEM; fix: FIX`` line, OUTDIR u
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
@@ -82,6 +83,7 @@ def test_simulate_refuses_a_start_too_close_to_a_boundary(
     assert len(lines) == 1 and lines[0].startswith("nfgen simulate: error: --start: ")
     for word in words:
         assert word in lines[0], lines[0]
+    assert re.search(r"start pose \[[^]]*\] is [0-9.e+-]+ m from ", lines[0]), lines[0]
 
 
 def test_clearance_tolerance_is_relative_to_the_world_size() -> None:

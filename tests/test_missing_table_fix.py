@@ -1,7 +1,7 @@
 """A world file without [gains], [saddle] or [robot]: the error's fix offers the paper
-world's values, and pasting them as printed gives a world that parses, with the paper's
-gains, escape constants and robot (the tables stay required: a robot's wheel data must
-not default silently)."""
+world's values as one TOML line, and pasting each at the top of the file as printed gives
+a world that parses, with the paper's gains, escape constants and robot (the tables stay
+required: a robot's wheel data must not default silently)."""
 
 from __future__ import annotations
 
@@ -36,8 +36,9 @@ def test_pasting_each_fix_gives_the_paper_values() -> None:
     for _ in range(3):
         table, fix = _fix_for(text)
         seen.append(table)
-        values = fix.split(": ", 1)[1].split(" (then")[0]
-        text += f"\n[{table}]\n".encode() + values.replace("; ", "\n").encode() + b"\n"
+        line = fix.split("at the top of the file: ", 1)[1].split(" (then")[0]
+        assert line.startswith(f"{table} = {{") and "\n" not in line
+        text = line.encode() + b"\n" + text  # pasted as printed, where the fix says
     world = parse_world(text, source="mine.toml", name="mine")
     paper = default_world()
     assert seen == ["gains", "saddle", "robot"]

@@ -55,7 +55,7 @@ def run_linearize(args: argparse.Namespace) -> int:
     lines = [
         f"world {world.name}, algorithm {args.algorithm}, q0 = {fmt_pose(q0)} [m, m, rad] "
         f"(|B^T grad V| = {res.residual:.2g})",
-        f"prefactor (||q0|| + eps_e)/eps_f = {res.prefactor:.6g}"
+        f"prefactor (||q0 - goal|| + eps_e)/eps_f = {res.prefactor:.6g}"
         if args.algorithm == "new"
         else "prefactor 1 (gamma = B^T grad V, eq. 31)",
         "A(q0) = " + "\n         ".join(" ".join(f"{v: .6e}" for v in row) for row in res.A),

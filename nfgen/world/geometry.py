@@ -147,7 +147,7 @@ def _check_goal(world: World) -> None:
     if why:
         raise WorldError(
             f"{src}: [goal].pose",
-            f"goal ({gx:g}, {gy:g}) {why}",
+            f"goal ({gx:g}, {gy:g}) is {why}",
             f"keep it {clearance_tolerance(world):g} m ({CLEARANCE_REL:g} x workspace radius) "
             "from every boundary",
         )
@@ -205,7 +205,7 @@ def clearance_violation(world: World, pose: Sequence[float]) -> str | None:
     tol = clearance_tolerance(world)
     if d >= tol:
         return None
-    return f"is {d:.3g} m from {which}, closer than the clearance tolerance {tol:g} m"
+    return f"{d:.3g} m from {which}, closer than the clearance tolerance {tol:g} m"
 
 
 def free_space_violation(world: World, pose: Sequence[float]) -> str | None:

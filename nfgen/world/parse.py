@@ -43,12 +43,24 @@ def _missing_table_fix(table: str) -> str:
     paper = tomllib.loads(default_world_bytes().decode()).get(table)
     if table == "workspace" or not isinstance(paper, dict):
         return f"add a [{table}] table with keys {', '.join(_SCHEMA[table])}"
-    values = "; ".join(f"{k} = {v!r}" for k, v in paper.items())
+    # One TOML line (an inline table), valid where pasted: above the first [table].
+    values = ", ".join(f"{k} = {_toml_value(v)}" for k, v in paper.items())
     whose = "the MTracker's (the paper's robot)" if table == "robot" else "the paper's"
     then = (
         " (then `nfgen tune-kappa FILE --write FILE` certifies kappa)" if table == "gains" else ""
     )
-    return f"add a [{table}] table, e.g. {whose}: {values}{then}"
+    return (
+        f"add a [{table}] table, e.g. {whose} as this line at the top of the file: "
+        f"{table} = {{ {values} }}{then}"
+    )
+
+
+def _toml_value(v: object) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    return repr(v)
 
 
 def world_name_from_filename(filename: str) -> str:
