@@ -9,8 +9,7 @@ from functools import cached_property
 
 import numpy as np
 
-from nfgen.derive.codegen import layout
-from nfgen.derive.codegen.c.render import packed_shape_arrays
+from nfgen.derive.codegen.c.render import circle_lane_capacity, packed_shape_arrays
 from nfgen.runtime.bindings import NfLibrary
 
 
@@ -23,7 +22,7 @@ class PackedEval:
     @cached_property
     def Packed(self) -> type:
         lib = self.lib
-        cap = layout.capacity(layout.n_circles(lib.world))  # the circles: N_OBSTACLES
+        cap = circle_lane_capacity(lib.world, lib.precision)  # OBSTACLE_LANE_CAPACITY
         fields = [("params", lib.Params)] + [(f"obstacle_{k}", lib.real * cap) for k in "xyr"]
         fields += [
             (name, lib.real * n * rows)

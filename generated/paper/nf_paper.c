@@ -3,9 +3,9 @@
  * World "paper", 4 obstacle(s), double precision.
  * Provenance
  *   nfgen 0.1.0, SymPy 1.14.0
- *   template nf.c.jinja sha256:2af98160d1263420f266b4d68b34ffdf78fef55b9e2fbce2fdf8fd7f688ba812
+ *   template nf.c.jinja sha256:9f9ca1eaf36194a84a2de38b2d658b9cf6a2f9231a4c624fe6a2de561df9621c
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:68d4ccb75fe113daefc1627f72441d1740b7eea9cb01e8735fc9e38521f5b7d2
+ *   derivation sha256:5ccfb1eadf9b705541b866e5ca3830e3470fed58d9eab457ea1b7887b0d05e2b
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power

@@ -3,9 +3,9 @@
  * World "paper", 4 obstacle(s), float precision.
  * Provenance
  *   nfgen 0.1.0, SymPy 1.14.0
- *   template nf.c.jinja sha256:2af98160d1263420f266b4d68b34ffdf78fef55b9e2fbce2fdf8fd7f688ba812
+ *   template nf.c.jinja sha256:9f9ca1eaf36194a84a2de38b2d658b9cf6a2f9231a4c624fe6a2de561df9621c
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:68d4ccb75fe113daefc1627f72441d1740b7eea9cb01e8735fc9e38521f5b7d2
+ *   derivation sha256:5ccfb1eadf9b705541b866e5ca3830e3470fed58d9eab457ea1b7887b0d05e2b
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power
@@ -170,9 +170,9 @@ const nf_paper_float_packed nf_paper_float_packed_default = {
         12.0f,
         0.0f,
     },
-    { 0.0f, 0.0f, -1.0f, 1.0f },
-    { -1.0f, 1.0f, 0.0f, 0.0f },
-    { 0.33f, 0.33f, 0.33f, 0.33f },
+    { 0.0f, 0.0f, -1.0f, 1.0f, 0.0f, 0.0f, 0.0f, 0.0f },
+    { -1.0f, 1.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f },
+    { 0.33f, 0.33f, 0.33f, 0.33f, 0.0f, 0.0f, 0.0f, 0.0f },
 };
 
 void nf_paper_float_pack(const nf_paper_float_params *prm, nf_paper_float_packed *pk)
@@ -183,6 +183,10 @@ void nf_paper_float_pack(const nf_paper_float_params *prm, nf_paper_float_packed
         pk->obstacle_x[i] = prm->obstacle[i][0];
         pk->obstacle_y[i] = prm->obstacle[i][1];
         pk->obstacle_r[i] = prm->obstacle[i][2];
+    }
+    for (i = NF_PAPER_FLOAT_OBSTACLE_CAPACITY; i < NF_PAPER_FLOAT_OBSTACLE_LANE_CAPACITY; ++i) {
+        /* The lanes' padding: the vector loop's last step masks these lanes out. */
+        pk->obstacle_x[i] = pk->obstacle_y[i] = pk->obstacle_r[i] = 0.0f;
     }
 }
 
@@ -304,7 +308,8 @@ static NF_NOINLINE int nf_obstacle_lanes(const float *o_x, const float *o_y,
             l_PROD[l] = nf_mantissa(l_PROD[l]);
         }
     }
-    for (l = 0; l < NF_TAIL; ++l) {
+    /* The last NF_TAIL obstacles in one vector step over the padded arrays. */
+    for (l = 0; l < NF_LANES; ++l) {
                 const int j = NF_FULL + l;
                 const float p_x = o_x[j];
                 const float p_y = o_y[j];
@@ -319,14 +324,21 @@ static NF_NOINLINE int nf_obstacle_lanes(const float *o_x, const float *o_y,
                 const float o_f_xx = 2.0f;
                 const float o_f_yy = 2.0f;
                 const float o_den = o0 + o1;
-                /* Near a boundary, outside or not finite: left to the exact pass. */
-                l_flag[l] += o_f >= NF_NEAR * o_den ? 0.0f : 1.0f;
+                /* Lanes l >= NF_TAIL read the padding: factor 1, no derivatives, no flag
+                 * (selections only, so that the step stays one vector step). */
+                const float m_den = l < NF_TAIL ? o_den : 0.0f;
+                const float m_f = l < NF_TAIL ? o_f : 1.0f;
+                const float m_f_x = l < NF_TAIL ? o_f_x : 0.0f;
+                const float m_f_y = l < NF_TAIL ? o_f_y : 0.0f;
+                const float m_f_xx = l < NF_TAIL ? o_f_xx : 0.0f;
+                const float m_f_yy = l < NF_TAIL ? o_f_yy : 0.0f;
+                l_flag[l] += m_f >= NF_NEAR * m_den ? 0.0f : 1.0f;
                 {
-                    const float f = o_f;
-                    const float f_x = o_f_x;
-                    const float f_y = o_f_y;
-                    const float f_xx = o_f_xx;
-                    const float f_yy = o_f_yy;
+                    const float f = m_f;
+                    const float f_x = m_f_x;
+                    const float f_y = m_f_y;
+                    const float f_xx = m_f_xx;
+                    const float f_yy = m_f_yy;
                     const float inv = 1.0f/f;
                     const float g_x = f_x*inv;
                     const float g_y = f_y*inv;

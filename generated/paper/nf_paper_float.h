@@ -6,9 +6,9 @@
  *
  * Provenance
  *   nfgen 0.1.0, SymPy 1.14.0
- *   template nf.h.jinja sha256:0f733afdcba24278b5641c0744eb057721d48ad7a6fc6e82e5d330aa01126e9a
+ *   template nf.h.jinja sha256:93891dfad088e39c1aae6b109e49ceb74a97e0c86886c7692bd663374e4f92ce
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:68d4ccb75fe113daefc1627f72441d1740b7eea9cb01e8735fc9e38521f5b7d2
+ *   derivation sha256:5ccfb1eadf9b705541b866e5ca3830e3470fed58d9eab457ea1b7887b0d05e2b
  */
 #ifndef NF_PAPER_FLOAT_H
 #define NF_PAPER_FLOAT_H
@@ -20,6 +20,8 @@ extern "C" {
 /* Number of obstacles fixed at generation time, and the array length holding them. */
 #define NF_PAPER_FLOAT_N_OBSTACLES 4
 #define NF_PAPER_FLOAT_OBSTACLE_CAPACITY 4
+/* The packed circle arrays' length: a multiple of the vector loop's lanes (8). */
+#define NF_PAPER_FLOAT_OBSTACLE_LANE_CAPACITY 8
 
 /* Return codes. On any code but OK every output is set to zero. */
 #define NF_PAPER_FLOAT_OK 0 /* success; outputs are finite */
@@ -61,9 +63,9 @@ extern const nf_paper_float_params nf_paper_float_params_default;
  * nf_paper_float_eval_packed. */
 typedef struct nf_paper_float_packed {
     nf_paper_float_params params;
-    float obstacle_x[NF_PAPER_FLOAT_OBSTACLE_CAPACITY]; /* [m] centre x, = params.obstacle[i][0] */
-    float obstacle_y[NF_PAPER_FLOAT_OBSTACLE_CAPACITY]; /* [m] centre y, = params.obstacle[i][1] */
-    float obstacle_r[NF_PAPER_FLOAT_OBSTACLE_CAPACITY]; /* [m] radius + margin, = params.obstacle[i][2] */
+    float obstacle_x[NF_PAPER_FLOAT_OBSTACLE_LANE_CAPACITY]; /* [m] centre x, = params.obstacle[i][0]; then 0 */
+    float obstacle_y[NF_PAPER_FLOAT_OBSTACLE_LANE_CAPACITY]; /* [m] centre y, = params.obstacle[i][1]; then 0 */
+    float obstacle_r[NF_PAPER_FLOAT_OBSTACLE_LANE_CAPACITY]; /* [m] radius + margin, = params.obstacle[i][2]; then 0 */
 } nf_paper_float_packed;
 
 extern const nf_paper_float_packed nf_paper_float_packed_default;

@@ -119,6 +119,13 @@ def padded_count(count: int, precision: Precision) -> int:
     return -(-count // lanes) * lanes
 
 
+def circle_lane_capacity(world: World, precision: Precision) -> int:
+    """The packed circle arrays' length (OBSTACLE_LANE_CAPACITY): the circles padded to a
+    multiple of the lanes, so that the vector loop takes its last NF_TAIL circles in one
+    masked vector step instead of a scalar tail (nf_lanes.c.jinja)."""
+    return max(padded_count(layout.n_circles(world), precision), 1)
+
+
 def room_lane_key(world: World) -> str | None:
     """The shape group whose lanes also take the box room (docs/performance.md): the box
     group of the room's exponent, if the world has one; None: the room stays scalar."""
@@ -201,6 +208,7 @@ def render_c(
         "f": "f" if precision == "float" else "",
         "n_obstacles": layout.n_circles(world),
         "capacity": layout.capacity(layout.n_circles(world)),
+        "lane_capacity": circle_lane_capacity(world, precision),
         "shaped": shaped,
         "shapes": shapes,
         "groups": [
