@@ -5,6 +5,7 @@ as valid as the lattice world, and the box room holds the circular workspace."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from nfgen.analysis.boundary import polylines
 from nfgen.benchmarks.bench import bench_world
@@ -92,3 +93,20 @@ def test_a_shaped_world_is_not_timed_as_its_own_circles() -> None:
     assert circles_only(timed) and timed.gains == room.gains
     paper = default_world()
     assert bench_world(paper, paper.n_obstacles).obstacles == paper.obstacles
+
+
+def test_lane_ops_counts_every_kind_and_a_box_costs_most() -> None:
+    """benchmarks/lane_ops.py (docs/performance.md's instruction table) finds each group's
+    loops in the generated source and counts their instructions."""
+    import shutil
+
+    from nfgen.benchmarks import lane_ops
+    from nfgen.runtime.build import compiler
+
+    if not shutil.which("objdump"):
+        pytest.skip("objdump (binutils) not installed")
+    rows = lane_ops.measure(compiler())
+    assert set(rows) == {"circle", "ellipse", "box2", "box4", "polynomial2"}
+    ops = {k: r["arithmetic"] for k, r in rows.items()}
+    assert 10 < ops["circle"] < ops["ellipse"] < ops["box2"] <= ops["box4"], ops
+    assert all(r["div_sqrt"] >= 1 for r in rows.values()), rows  # 1/f in every factor
