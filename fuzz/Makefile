@@ -30,7 +30,7 @@ F = -DNF_WORLD_HEADER='"nf_$(WORLD)_float.h"' $(FLOATWARN)
 # The float targets also link the double build: fuzz_eval.c compares V with it, and in a
 # shaped world both take the float claims where its outputs fit float (fz_double.h).
 DIFF = -DNF_FUZZ_DIFF -DNF_FUZZ_DIFF_HEADER='"nf_$(WORLD).h"' -DNF_FUZZ_DIFF_PREFIX=nf_$(WORLD)_
-HDRS = nf_fuzz.h fz_decode.h fz_report.h fz_eval.h fz_controller.h fz_helpers.h fz_double.h $(RT)/nf_controller.h $(GEN)/nf_$(WORLD).h $(GEN)/nf_$(WORLD)_float.h
+HDRS = nf_fuzz.h fz_decode.h fz_report.h fz_eval.h fz_controller.h fz_helpers.h fz_double.h $(RT)/nf_controller.h $(RT)/nf_strict_fp.h $(GEN)/nf_$(WORLD).h $(GEN)/nf_$(WORLD)_float.h
 
 TARGETS = eval_double eval_float controller_double controller_float
 
