@@ -1,0 +1,46 @@
+"""docs/experiments.md, "Wheel reversals in the final approach": at the robot's 100 Hz the
+new algorithm's wheel command jumps by more than 10 rad/s within one control period
+during experiment 1's final approach; the reference algorithm and a 1 kHz loop do not.
+Held here so that the figures stay true (a change of the controller or of the scaling
+that removes or worsens them shows up)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from nfgen.api import load_world, simulate
+
+EXP1 = (-2.0, -0.48, 1.5)
+YARD = Path(__file__).parent / "data" / "yard.toml"
+
+
+def _jumps(log: dict) -> np.ndarray:
+    d = np.maximum(np.abs(np.diff(log["omega_r"])), np.abs(np.diff(log["omega_l"])))
+    return d
+
+
+def test_experiment_1_reverses_the_wheels_at_100_hz_only_with_the_new_algorithm() -> None:
+    log = simulate(None, EXP1).log
+    d = _jumps(log)
+    big = np.flatnonzero(d > 10.0)
+    assert 6 <= big.size <= 10, big.size  # 8 in the doc (a step or two: compiler, libm)
+    assert 17.0 < d.max() <= 24.0  # never more than a full reversal of the 12 rad/s limit
+    dist = np.hypot(log["x"][big + 1], log["y"][big + 1])
+    assert dist.max() < 0.3 and dist.min() > 0.01  # the final approach, not at the goal
+    # v changes sign across most such steps (7 of the 8 in the doc)
+    v = np.asarray(log["v"])
+    assert np.sum(np.sign(v[big]) != np.sign(v[big + 1])) >= big.size - 2
+    assert _jumps(simulate(None, EXP1, algorithm="reference").log).max() < 2.0
+    assert _jumps(simulate(None, EXP1, rate=1000).log).max() < 10.0
+
+
+@pytest.mark.parametrize("start", [(-3.5, 3.0, 0.0)])
+def test_the_yard_world_reverses_them_for_seconds(start) -> None:
+    log = simulate(load_world(YARD), start).log
+    t = np.asarray(log["t"])[1:]
+    big = _jumps(log) > 10.0
+    assert big.sum() >= 50, big.sum()  # 75 in the doc
+    assert t[big].max() - t[big].min() > 5.0  # 8 s in the doc
