@@ -16,12 +16,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from build_variants import build_variant, output_rows
 from shape_sampling import sample
 from shape_worlds import mixed_box_world
 
 from nfgen.benchmarks.packed import PackedEval
-from nfgen.runtime.bindings import FLOAT_FLAGS, NfLibrary
-from nfgen.runtime.build import build_shared, compiler, load
+from nfgen.runtime.bindings import NfLibrary
+from nfgen.runtime.build import compiler
 from nfgen.runtime.sim import runtime_sources
 
 GNU_MODE = ("-std=gnu11", "-ffp-contract=fast")  # GCC's default contraction, made explicit
@@ -39,22 +40,6 @@ def _contracts(cc: str, flags: tuple[str, ...], objdump: str, fused: tuple, tmp:
     return any(f in asm.stdout for f in fused)
 
 
-def _build(world, precision: str, extra: tuple[str, ...], tag: str) -> NfLibrary:
-    lib = NfLibrary(world, precision)
-    flags = ("-O2", f'-DNF_WORLD_HEADER="{lib.names.stem}.h"', *extra)
-    flags += FLOAT_FLAGS if precision == "float" else ()
-    lib.__dict__["lib"] = load(build_shared(lib.sources, flags=flags, tag=tag))
-    return lib
-
-
-def _outputs(entry, poses) -> np.ndarray:
-    rows = []
-    for q in poses:
-        code, out = entry.evaluate(q)
-        rows.append([code, out["V"], *out["grad"], *np.ravel(out["hess"]), *out["u_new"]])
-    return np.array(rows)
-
-
 @pytest.mark.parametrize("precision", ["double", "float"])
 def test_a_gnu_mode_build_gives_the_bits_of_the_c99_build(precision, tmp_path) -> None:
     cc = compiler()
@@ -69,10 +54,10 @@ def test_a_gnu_mode_build_gives_the_bits_of_the_c99_build(precision, tmp_path) -
     poses = sample(world, 60, seed=7, box=2.6)  # 30 % next to a boundary, every kind
     if precision == "float":
         poses = [tuple(float(np.float32(v)) for v in q) for q in poses]
-    strict = _build(world, precision, (), "c99")
-    gnu = _build(world, precision, GNU_MODE, "gnu-contract")
+    strict = build_variant(world, precision, "c99")
+    gnu = build_variant(world, precision, "gnu-contract", GNU_MODE)
     for a_entry, b_entry in ((strict, gnu), (PackedEval(strict), PackedEval(gnu))):
-        a, b = _outputs(a_entry, poses), _outputs(b_entry, poses)
+        a, b = output_rows(a_entry, poses), output_rows(b_entry, poses)
         assert (a[:, 0] == 0).sum() >= len(poses) // 2  # mostly valid poses compared
         assert np.array_equal(a, b), np.argwhere(a != b)[:5]
 

@@ -7,13 +7,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from build_variants import build_variant, output_rows
 from shape_sampling import sample
 from shape_worlds import mixed_box_world
 
 from nfgen.benchmarks.accuracy import sample_poses
 from nfgen.benchmarks.packed import PackedEval
-from nfgen.runtime.bindings import FLOAT_FLAGS, NfLibrary
-from nfgen.runtime.build import build_shared, compiler, host_isa, load
+from nfgen.runtime.build import compiler, host_isa
 from nfgen.synthetic import synthetic_world
 
 # syn70: full lanes, a tail and more than one renormalisation block of the vector pass;
@@ -22,23 +22,6 @@ WORLDS = {
     "syn70": synthetic_world(70, seed=3),
     "mixed_box": mixed_box_world(),
 }
-
-
-def _build(world, precision: str, march: str) -> NfLibrary:
-    lib = NfLibrary(world, precision)
-    flags = ("-O2", f'-DNF_WORLD_HEADER="{lib.names.stem}.h"')
-    flags += FLOAT_FLAGS if precision == "float" else ()
-    path = build_shared(lib.sources, flags=flags, tag=f"isa-{march or 'default'}", march=march)
-    lib.__dict__["lib"] = load(path)
-    return lib
-
-
-def _outputs(entry, poses) -> np.ndarray:
-    rows = []
-    for q in poses:
-        code, out = entry.evaluate(q)
-        rows.append([code, out["V"], *out["grad"], *np.ravel(out["hess"]), *out["u_new"]])
-    return np.array(rows)
 
 
 def test_native_differs_from_the_default_target_here() -> None:
@@ -60,13 +43,15 @@ def test_native_build_gives_the_same_bits(world_key, precision) -> None:
         poses = sample(world, 60, seed=5, box=2.6)
     if precision == "float":
         poses = [tuple(float(np.float32(v)) for v in q) for q in poses]
-    builds = {m: _build(world, precision, m) for m in ("", "native")}
+    builds = {
+        m: build_variant(world, precision, f"isa-{m or 'default'}", march=m) for m in ("", "native")
+    }
     entries = {m: [lib] for m, lib in builds.items()}
     if circles:
         for m, lib in builds.items():
             entries[m].append(PackedEval(lib))
     for default, native in zip(entries[""], entries["native"], strict=True):
-        a, b = _outputs(default, poses), _outputs(native, poses)
+        a, b = output_rows(default, poses), output_rows(native, poses)
         assert (a[:, 0] == 0).sum() >= len(poses) // 2  # mostly valid poses compared
         # The same bits: equal as numbers (no tolerance) and NaN nowhere.
         assert np.array_equal(a, b), np.argwhere(a != b)[:5]
