@@ -245,18 +245,10 @@ def _factor_sizes(world: World, x_: float, y_: float) -> list[tuple[float, float
 
 
 def shaped_violation(world: World, pose: Sequence[float]) -> str | None:
-    """Why ``pose`` is not in the closed free space of a world of any shapes (float test)."""
-    from nfgen.world import shapes
-
-    if shapes.is_circle_world(world):
-        return free_space_violation(world, pose)
-    x_, y_ = float(pose[0]), float(pose[1])
-    if float(shapes.workspace_beta(world.workspace, x_, y_)) < 0:
-        return "outside the workspace"
-    for i, o in enumerate(world.obstacles, start=1):
-        if float(shapes.obstacle_beta(o, x_, y_)) < 0:
-            return f"inside obstacle #{i} ({o.kind})"
-    return None
+    """Why ``pose`` is not in the closed free space of a world of any shapes (float test):
+    the model's :func:`nfgen.world.free_space_violation`, so that every backend of
+    ``nfgen eval`` names the obstacle alike."""
+    return free_space_violation(world, pose)
 
 
 def working_digits(world: World, pose: Sequence[float], dps: int) -> int:

@@ -61,3 +61,18 @@ def test_pose_in_obstacle_is_an_error() -> None:
     assert "Traceback" not in proc.stderr
     bad = run_cli("eval", "--pose", "1,2")
     assert bad.returncode == 2 and "expected 3" in bad.stderr
+
+
+def test_every_backend_names_the_shape_a_pose_is_inside() -> None:
+    """The generated code says only ERR_OUTSIDE; the command names the obstacle for every
+    backend alike (it used to for the reference and CasADi only)."""
+    from pathlib import Path
+
+    yard = str(Path(__file__).parent / "data" / "yard.toml")
+    want = (
+        "--pose: pose [1.0, -1.45, 0.0] is inside obstacle #2 (box, centre [1.0, -2.0], "
+        "half-axes + margin [0.85, 0.55])"
+    )
+    for backend in ("sympy", "c", "c-float", "casadi"):
+        proc = run_cli("eval", yard, "--pose", "1,-1.45,0", "--backend", backend)
+        assert proc.returncode == 2 and want in proc.stderr, (backend, proc.stderr)

@@ -55,6 +55,12 @@ def evaluate_backend(world, pose: tuple[float, float, float], backend: str, dps:
             "dps": dps,
             "digits": digits,
         }
+    from nfgen.world import free_space_violation
+
+    # The same message for every backend (the generated code says only ERR_OUTSIDE).
+    why = free_space_violation(world, pose)
+    if why:
+        raise UsageError("--pose", f"pose {list(pose)} is {why}", "choose a pose in the free space")
     if backend in ("c", "c-float"):
         from nfgen.runtime.bindings import NfLibrary
 
@@ -79,11 +85,7 @@ def evaluate_backend(world, pose: tuple[float, float, float], backend: str, dps:
             "u_ref": out["u_ref"],
         }
     from nfgen.derive.codegen.casadi.emit import casadi_functions
-    from nfgen.world import free_space_violation
 
-    why = free_space_violation(world, pose)
-    if why:
-        raise UsageError("--pose", f"pose {list(pose)} is {why}", "choose a pose in the free space")
     fn = casadi_functions(world)[f"nf_{world.name}_eval_world"]
     res = fn(pose=list(pose))
     return {

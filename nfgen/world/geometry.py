@@ -110,7 +110,8 @@ def _describe(i: int, o: Shape) -> str:
         return f"obstacle #{i} (centre {list(o.center)}, radius + margin {o.rho:g})"
     if isinstance(o, Polynomial):
         return f"obstacle #{i} (polynomial, centre {list(o.center)})"
-    return f"obstacle #{i} ({o.kind}, centre {list(o.center)}, half-axes + margin {list(o.axes)})"
+    axes = ", ".join(f"{a:.10g}" for a in o.axes)  # sums like 0.8 + 0.05 print short
+    return f"obstacle #{i} ({o.kind}, centre {list(o.center)}, half-axes + margin [{axes}])"
 
 
 def _check_goal(world: World) -> None:
