@@ -110,3 +110,14 @@ def test_lane_ops_counts_every_kind_and_a_box_costs_most() -> None:
     ops = {k: r["arithmetic"] for k, r in rows.items()}
     assert 10 < ops["circle"] < ops["ellipse"] < ops["box2"] <= ops["box4"], ops
     assert all(r["div_sqrt"] >= 1 for r in rows.values()), rows  # 1/f in every factor
+
+
+def test_tail_times_every_count_in_both_precisions() -> None:
+    """benchmarks/tail.py (docs/performance.md's tail figures) runs its worlds: the first
+    k circles of one lattice world, k = N, N + 1, N + 4, N + 8 (N + 1: a masked step)."""
+    from nfgen.benchmarks import tail
+
+    rows = tail.measure(8, passes=1, poses=50)
+    assert set(rows) == {"double", "float"}
+    for by_k in rows.values():
+        assert sorted(by_k) == [8, 9, 12, 16] and all(0 < v < 1e6 for v in by_k.values())

@@ -5,7 +5,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.c.jinja sha256:9f9ca1eaf36194a84a2de38b2d658b9cf6a2f9231a4c624fe6a2de561df9621c
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:821c74803e115e0ce1839f05305859d14f16beb3a6d5809a68b5a8bf3ebab75c
+ *   derivation sha256:f247e123076ddde3ecf28f52d94f2caca3ac65692d5593aef31116c59ab11727
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power

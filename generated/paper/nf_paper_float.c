@@ -5,7 +5,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.c.jinja sha256:9f9ca1eaf36194a84a2de38b2d658b9cf6a2f9231a4c624fe6a2de561df9621c
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:821c74803e115e0ce1839f05305859d14f16beb3a6d5809a68b5a8bf3ebab75c
+ *   derivation sha256:f247e123076ddde3ecf28f52d94f2caca3ac65692d5593aef31116c59ab11727
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power
@@ -308,8 +308,12 @@ static NF_NOINLINE int nf_obstacle_lanes(const float *o_x, const float *o_y,
             l_PROD[l] = nf_mantissa(l_PROD[l]);
         }
     }
-    /* The last NF_TAIL obstacles in one vector step over the padded arrays. */
-    for (l = 0; l < NF_LANES; ++l) {
+    /* The last NF_TAIL obstacles in one vector step over the padded arrays: keep[l] = 1
+     * where lane l holds one (a mask of reals: an integer test of l made gcc split the
+     * step into half-width vectors). */
+    {
+        static const float keep[NF_LANES] = { 1.0f, 1.0f, 1.0f, 1.0f, 0.0f, 0.0f, 0.0f, 0.0f };
+        for (l = 0; l < NF_LANES; ++l) {
                 const int j = NF_FULL + l;
                 const float p_x = o_x[j];
                 const float p_y = o_y[j];
@@ -326,12 +330,12 @@ static NF_NOINLINE int nf_obstacle_lanes(const float *o_x, const float *o_y,
                 const float o_den = o0 + o1;
                 /* Lanes l >= NF_TAIL read the padding: factor 1, no derivatives, no flag
                  * (selections only, so that the step stays one vector step). */
-                const float m_den = l < NF_TAIL ? o_den : 0.0f;
-                const float m_f = l < NF_TAIL ? o_f : 1.0f;
-                const float m_f_x = l < NF_TAIL ? o_f_x : 0.0f;
-                const float m_f_y = l < NF_TAIL ? o_f_y : 0.0f;
-                const float m_f_xx = l < NF_TAIL ? o_f_xx : 0.0f;
-                const float m_f_yy = l < NF_TAIL ? o_f_yy : 0.0f;
+                const float m_den = keep[l] != 0.0f ? o_den : 0.0f;
+                const float m_f = keep[l] != 0.0f ? o_f : 1.0f;
+                const float m_f_x = keep[l] != 0.0f ? o_f_x : 0.0f;
+                const float m_f_y = keep[l] != 0.0f ? o_f_y : 0.0f;
+                const float m_f_xx = keep[l] != 0.0f ? o_f_xx : 0.0f;
+                const float m_f_yy = keep[l] != 0.0f ? o_f_yy : 0.0f;
                 l_flag[l] += m_f >= NF_NEAR * m_den ? 0.0f : 1.0f;
                 {
                     const float f = m_f;
@@ -350,6 +354,7 @@ static NF_NOINLINE int nf_obstacle_lanes(const float *o_x, const float *o_y,
                     l_PROD[l] *= f;
                     l_min[l] = l_PROD[l] < l_min[l] ? l_PROD[l] : l_min[l];
                 }
+        }
     }
         for (l = 0; l < NF_LANES; ++l) {
             l_flag[l] += l_PROD[l] <= NF_HUGE ? 0.0f : 1.0f;
