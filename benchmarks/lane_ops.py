@@ -29,8 +29,8 @@ def regions(src: str) -> dict[str, tuple[int, int]]:
     lines = src.splitlines()
     out: dict[str, tuple[int, int]] = {}
     start = next(i for i, t in enumerate(lines) if "for (lb = 0; lb < NF_FULL;" in t)
-    end = next(i for i in range(start, len(lines)) if "NF_TAIL obstacles" in lines[i]
-               or "folded in halves" in lines[i])  # fmt: skip
+    end = next(i for i in range(start, len(lines)) if "in one vector step over the padded"
+               in lines[i] or "folded in halves" in lines[i])  # fmt: skip
     out["circle"] = (start + 1, end)
     heads = [
         (i, m.group(1))

@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-LANES = {"double": 4, "float": 8}  # derive/codegen/c/render.py LANES
+from nfgen.derive.codegen.c.render import LANES
 
 
 def measure(n: int = 16, passes: int = 41, poses: int = 1000) -> dict[str, dict[int, float]]:

@@ -244,13 +244,6 @@ def _factor_sizes(world: World, x_: float, y_: float) -> list[tuple[float, float
     return out
 
 
-def shaped_violation(world: World, pose: Sequence[float]) -> str | None:
-    """Why ``pose`` is not in the closed free space of a world of any shapes (float test):
-    the model's :func:`nfgen.world.free_space_violation`, so that every backend of
-    ``nfgen eval`` names the obstacle alike."""
-    return free_space_violation(world, pose)
-
-
 def working_digits(world: World, pose: Sequence[float], dps: int) -> int:
     """Digits to work with so that ``dps`` digits survive the reference form's cancellation.
 
@@ -288,7 +281,7 @@ def evaluate(world: World, pose: Sequence[float], dps: int = 50) -> ReferenceVal
         raise ArgumentError(
             "pose", f"pose {list(pose)} is not three finite numbers", "give X,Y,THETA"
         )
-    why = shaped_violation(world, pose)
+    why = free_space_violation(world, pose)
     if why:
         raise ArgumentError(
             "pose", f"pose {list(pose)} is {why}", "choose a pose in the free space"

@@ -21,7 +21,7 @@ from shape_worlds import polynomial_world
 
 from nfgen.derive import reference
 from nfgen.runtime.bindings import NfLibrary
-from nfgen.world import parse_world
+from nfgen.world import free_space_violation, parse_world
 
 THIN = "10001*(x + 1.5)**2 - 19998*(x + 1.5)*(y - 1.5) + 10001*(y - 1.5)**2 - 0.01"
 ELLIPSE = "(x + 1.5)**2 + 4*(y - 1.5)**2 - 0.25"
@@ -42,7 +42,7 @@ def worst(k: int, precision: str, count: int) -> tuple[float, int]:
         if precision == "float":
             q = tuple(float(np.float32(v)) for v in q)
         code, out = lib.evaluate(q)
-        if code == 3 or reference.shaped_violation(ref_world, q):
+        if code == 3 or free_space_violation(ref_world, q):
             continue
         g = [float(v) for v in reference.evaluate(ref_world, q).grad]
         out_worst, n = max(out_worst, _rel(out["grad"], g)), n + 1
@@ -80,7 +80,7 @@ def ring_vs_double(beta: str, count: int = 40) -> float:
         r, phi = rng.uniform(1.5 * o.bound, 3 * o.bound), rng.uniform(0, 2 * math.pi)
         q = (o.center[0] + r * math.cos(phi), o.center[1] + r * math.sin(phi), 0.3)
         q = tuple(float(np.float32(v)) for v in q)
-        if reference.shaped_violation(world, q) or reference.shaped_violation(ref32, q):
+        if free_space_violation(world, q) or free_space_violation(ref32, q):
             continue
         code, res = lib.evaluate(q)
         if code:

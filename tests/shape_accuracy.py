@@ -16,7 +16,7 @@ from shape_worlds import mixed_box_world, mixed_world
 from nfgen.derive import reference
 from nfgen.derive.codegen.casadi.emit import casadi_functions
 from nfgen.runtime.bindings import NfLibrary
-from nfgen.world import parse_world
+from nfgen.world import free_space_violation, parse_world
 
 DATA = Path(__file__).parent / "data"
 
@@ -46,7 +46,7 @@ def measure(world, count: int) -> list:
         ]
         qf = tuple(float(np.float32(v)) for v in q)
         code, fout = flt.evaluate(qf)
-        if code == 0 and reference.shaped_violation(fworld, qf) is None:
+        if code == 0 and free_space_violation(fworld, qf) is None:
             try:
                 gf = [float(v) for v in reference.evaluate(fworld, qf).grad]
                 if np.linalg.norm(gf) >= 1e-30:

@@ -9,8 +9,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from nfgen.beta_scale import log_beta_scale_of
-from nfgen.derive.reference import shaped_violation
-from nfgen.world import Gains
+from nfgen.world import Gains, free_space_violation
 from nfgen.world import shapes as sh
 from nfgen.world.model import Box, BoxWorkspace, Ellipse, Obstacle, Polynomial, Workspace
 
@@ -67,7 +66,7 @@ def sample(world, count: int, seed: int, box: float) -> list[tuple[float, float,
             x, y = world.goal[0] + r * math.cos(phi), world.goal[1] + r * math.sin(phi)
         else:
             x, y = rng.uniform(-box, box), rng.uniform(-box, box)
-        if shaped_violation(world, (x, y, th)) is None and (x, y) != world.goal[:2]:
+        if free_space_violation(world, (x, y, th)) is None and (x, y) != world.goal[:2]:
             out.append((x, y, th))
     return out
 

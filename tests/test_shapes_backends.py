@@ -21,7 +21,7 @@ from nfgen.derive.codegen import layout
 from nfgen.derive.symbols import SHAPE, x, y
 from nfgen.errors import ArgumentError
 from nfgen.runtime.bindings import NfLibrary
-from nfgen.world import parse_world
+from nfgen.world import free_space_violation, parse_world
 
 DATA = Path(__file__).parent / "data"
 WORLDS = {
@@ -84,7 +84,7 @@ def test_float_matches_the_reference_of_its_float32_world(key) -> None:
     for q in sample(world, 60, seed=5, box=2.6):
         qf = tuple(float(np.float32(v)) for v in q)
         code, out = lib.evaluate(qf)
-        if code == 3 or reference.shaped_violation(fworld, qf):
+        if code == 3 or free_space_violation(fworld, qf):
             continue  # rounding to float moved the pose across a boundary
         assert code == 0, qf
         gf = [float(v) for v in reference.evaluate(fworld, qf).grad]
@@ -225,7 +225,7 @@ def test_ill_conditioned_polynomials_keep_the_targets(k, precision, target) -> N
         if precision == "float":
             q = tuple(float(np.float32(v)) for v in q)
         code, out = lib.evaluate(q)
-        if code == 3 or reference.shaped_violation(ref_world, q):
+        if code == 3 or free_space_violation(ref_world, q):
             continue
         assert code == 0
         g = [float(v) for v in reference.evaluate(ref_world, q).grad]

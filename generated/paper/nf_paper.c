@@ -3,9 +3,9 @@
  * World "paper", 4 obstacle(s), double precision.
  * Provenance
  *   nfgen 0.1.0, SymPy 1.14.0
- *   template nf.c.jinja sha256:9f9ca1eaf36194a84a2de38b2d658b9cf6a2f9231a4c624fe6a2de561df9621c
+ *   template nf.c.jinja sha256:391a1ad7094936aa5104fea66e1821489c6f49ea559a2df13161257c419c36dd
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:f247e123076ddde3ecf28f52d94f2caca3ac65692d5593aef31116c59ab11727
+ *   derivation sha256:8c4431b4a3564e922f583d8409906272e8b5290c2e6c9aaeca2c87277843fd3d
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power
@@ -51,12 +51,12 @@
 
 /* The obstacle loop keeps NF_LANES independent partial sums (lane l takes obstacles
  * l, l + NF_LANES, ...), so that compilers vectorise it at -O2 without pragmas, flags or
- * reassociation: 4 lanes fill a 16-byte vector. NF_FULL obstacles go through the
- * vector loop, the last NF_TAIL one to a lane each. Every NF_BLOCK obstacles each lane's
- * product is brought back to [0.5, 1) (32 factors per lane in between). */
+ * reassociation: 4 lanes fill a 32-byte vector. NF_FULL obstacles go through the
+ * vector loop, the last N_OBSTACLES % NF_LANES in one masked vector step over the packed
+ * arrays' padding. Every NF_BLOCK obstacles each lane's product is brought back to
+ * [0.5, 1) (32 factors per lane in between). */
 #define NF_LANES 4
 #define NF_FULL (NF_PAPER_N_OBSTACLES - NF_PAPER_N_OBSTACLES % NF_LANES)
-#define NF_TAIL (NF_PAPER_N_OBSTACLES % NF_LANES)
 #define NF_BLOCK (32 * NF_LANES)
 #if defined(__GNUC__)
 #define NF_NOINLINE __attribute__((noinline))
@@ -246,7 +246,6 @@ static NF_NOINLINE int nf_obstacle_lanes(const double *o_x, const double *o_y,
 {
     double l_S_x[NF_LANES], l_S_y[NF_LANES], l_T_xx[NF_LANES], l_T_xy[NF_LANES], l_T_yy[NF_LANES], l_PROD[NF_LANES], l_min[NF_LANES], l_flag[NF_LANES];
     int64_t l_E[NF_LANES];
-    double flag = 0.0;
     int l, lg, lb;
     for (l = 0; l < NF_LANES; ++l) {
         l_S_x[l] = 0.0;
@@ -336,8 +335,7 @@ static NF_NOINLINE int nf_obstacle_lanes(const double *o_x, const double *o_y,
     sums[4] = l_T_yy[0];
     *prod = l_PROD[0];
     *e = (int)l_E[0];
-    flag = l_flag[0] + (l_min[0] >= NF_TINY ? 0.0 : 1.0);
-    return flag == 0.0;
+    return l_flag[0] + (l_min[0] >= NF_TINY ? 0.0 : 1.0) == 0.0;
 }
 
 /* The vectorised pass's results (eval_packed computes them before nf_eval_core, so that
