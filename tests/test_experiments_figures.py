@@ -26,8 +26,17 @@ def ours(paper_world) -> dict:
 def test_experiment_1_new_algorithm(ours) -> None:
     e = ours[1]
     assert e["t_converge"] == pytest.approx(13.69, abs=T)
-    assert e["saturated_until"] == pytest.approx(13.62, abs=T)
+    assert e["saturated_until"] == pytest.approx(13.63, abs=T)
     assert e["t_converge"] == pytest.approx(15.0, rel=0.15)  # paper: 15 s
+
+
+def test_experiment_1_saturation_ends_where_verify_says(paper_world, ours) -> None:
+    """nfgen experiment and nfgen verify report the same end of the saturation (the end
+    of the last saturated control period; they once differed by one step)."""
+    from nfgen.analysis.sec6_behaviour import check_saturation
+
+    verdict = next(v for v in check_saturation(paper_world) if v.key == "sec62_saturation")
+    assert verdict.extra["intervals"][-1][1] == ours[1]["saturated_until"]
 
 
 def test_experiment_2_reference_algorithm(ours) -> None:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from nfgen.analysis.runs import saturation_intervals
 from nfgen.runtime.sim import SimOptions, SimResult, simulator
 from nfgen.world import World
 
@@ -98,8 +99,9 @@ def run_experiment(world: World, number: int, precision: str = "double") -> tupl
     ours["leaves_saddle_after"] = (
         float(log["t"][away[0]]) if exp.start == "saddle" and away.size else None
     )
-    sat = np.nonzero(log["saturated"])[0]
-    ours["saturated_until"] = float(log["t"][sat[-1]]) if sat.size else None
+    # The end of the last saturated control period, as nfgen verify reads Sec. 6.2.
+    sat = saturation_intervals(res)
+    ours["saturated_until"] = sat[-1][1] if sat else None
     act = np.diff(log["saddle_active"][log["t"] <= 4.0], prepend=0)
     ours["saddle_activations_first_4s"] = int(np.sum(act == 1))
     ours["theta_oscillation"] = float(np.abs(log["theta"][log["t"] <= 10.0] - start[2]).max())
