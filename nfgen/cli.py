@@ -156,6 +156,8 @@ OPTION_OF = {
     "SimOptions.quantum": "--quantum",
     "SimOptions.eps_s": "--saddle",
     "SimOptions.substeps": "--substeps",
+    "SimOptions.seed": "--seed",
+    "seed": "--seed",
 }
 
 

@@ -316,6 +316,7 @@ def check_options(opts: SimOptions) -> None:
             "give a positive eps_s, or turn saddle detection off",
         ),
         ("substeps", opts.substeps >= 1, "give at least 1"),
+        ("seed", 0 <= opts.seed < 2**64, "give a seed in 0 .. 2^64 - 1"),
     ]
     for name, ok, fix in checks:
         if not ok:

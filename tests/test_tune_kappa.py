@@ -111,17 +111,54 @@ def test_round_up_keeps_two_significant_digits() -> None:
     assert round_up(0.123) == 0.13 and round_up(999.1) == 1000.0
 
 
-def test_kappa_rewrite_refuses_an_inline_gains_table() -> None:
+def test_kappa_rewrite_edits_a_one_line_inline_gains_table() -> None:
+    """The form the missing-[gains] fix suggests (one inline-table line at the top) is
+    rewritten in place; a form it cannot edit is refused with the value to set by hand."""
     from nfgen.errors import WorldError
 
     text = default_world_bytes().decode()
     start = text.index("[gains]")
     end = text.index("[saddle]")
-    inline = (  # a top-level key before every table: [gains] as an inline table
-        "gains = { kappa = 5.0, k_w = 0.1, a = 0.5, b_bar = 1.5, eps_g = 1e-4, "
-        "eps_e = 0.1, eps_f = 0.01 }\n" + text[:start] + text[end:]
+    rest = text[:start] + text[end:]
+    for head in (
+        "gains = { kappa = 5.0, k_w = 0.1, a = 0.5, b_bar = 1.5, eps_g = 1e-4, ",
+        "gains = {k_w = 0.1, kappa=5.0, a = 0.5, b_bar = 1.5, eps_g = 1e-4, ",
+    ):
+        data = (head + "eps_e = 0.1, eps_f = 0.01 }  # pasted\n" + rest).encode()
+        before = parse_world(data, source="i.toml", name="i")
+        out = world_text_with_kappa(data, "i.toml", 6.5)
+        after = parse_world(out, source="i.toml", name="i")
+        assert after.gains.kappa == 6.5 and after.gains.k_w == before.gains.k_w
+        assert out.decode().splitlines()[0].endswith("}  # pasted")
+    dotted = (  # dotted keys: valid TOML, not a form the rewrite edits
+        "gains.kappa = 5.0\ngains.k_w = 0.1\ngains.a = 0.5\ngains.b_bar = 1.5\n"
+        "gains.eps_g = 1e-4\ngains.eps_e = 0.1\ngains.eps_f = 0.01\n" + rest
+    ).encode()
+    parse_world(dotted, source="d.toml", name="d")
+    with pytest.raises(WorldError, match="cannot be rewritten") as err:
+        world_text_with_kappa(dotted, "d.toml", 6.0)
+    assert "set kappa = 6.0" in err.value.fix
+
+
+def test_a_kappa_too_large_is_tuned_downwards(tmp_path: Path) -> None:
+    """At kappa = 1000 the single-obstacle world's saddle is degenerate (V flat to rounding
+    behind the obstacle), and every kappa above is out of range: the search goes down and
+    finds the certified values there instead of reporting none."""
+    path = tmp_path / "one.toml"
+    one = world_toml(
+        [(0.5, 0.0, 0.4, 0.1)],
+        workspace=(0.0, 0.0, 3.0),
+        goal=(2.0, 0.0, 0.0),
+        gains={"kappa": 1000.0},
     )
-    data = inline.encode()
-    parse_world(data, source="i.toml", name="i")  # a valid world
-    with pytest.raises(WorldError, match="cannot be rewritten"):
-        world_text_with_kappa(data, "i.toml", 6.0)
+    path.write_text(one)
+    proc = run_cli("critical-points", str(path))
+    assert proc.returncode == 1 and "fix: change [gains].kappa" in proc.stderr, proc.stderr
+    proc = run_cli("tune-kappa", str(path), "--json")
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    assert out["certified"] and out["kappa"] < 1000.0 and out["recommended_certified"]
+    assert any(t["kappa"] == 1000.0 and not t["certified"] for t in out["tried"])
+    assert "kappa = 1000.0" in one
+    path.write_text(one.replace("kappa = 1000.0", f"kappa = {out['recommended']}"))
+    assert run_cli("critical-points", str(path)).returncode == 0

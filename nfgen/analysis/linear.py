@@ -22,7 +22,7 @@ from nfgen.derive import closed_loop as cl
 from nfgen.derive.reference import evaluate
 from nfgen.derive.symbols import a, b_bar, eps_e, eps_f, eps_g, theta
 from nfgen.errors import ArgumentError
-from nfgen.world import World
+from nfgen.world import World, free_space_violation
 
 #: Largest |B^T grad V| accepted as "q0 is in H".
 EQUILIBRIUM_TOL = 1e-9
@@ -116,6 +116,9 @@ def linearize(
         If q0 is not an equilibrium (|B^T grad V| > EQUILIBRIUM_TOL).
     """
     q0 = tuple(float(v) for v in q0)
+    why = len(q0) == 3 and free_space_violation(world, q0)
+    if why:  # named q0 here, not the reference's "pose"
+        raise ArgumentError("q0", f"pose {list(q0)} is {why}", "choose a pose in the free space")
     with mpmath.workdps(50):
         ref = evaluate(world, q0)
         th = mpmath.mpf(q0[2])

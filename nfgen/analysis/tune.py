@@ -5,7 +5,9 @@ for every kappa above some threshold; the theory gives no usable value. Here the
 is found by the certification itself (:func:`nfgen.analysis.validity.check_validity`):
 
 1. Bracket: from the world's kappa, halve while it stays valid (down to KAPPA_MIN), or
-   double while it is not (up to KAPPA_MAX).
+   double while it is not (up to KAPPA_MAX); if no kappa above is valid, halve from the
+   world's kappa until one is (a kappa near KAPPA_MAX can fail because V is flat to
+   rounding there), then on while it stays valid.
 2. Bisect (geometric mean) the bracket [invalid, valid] until their ratio is <= 1.01.
 3. Check a few values above the certified one (x 1.5, x 2, x 4 within the allowed range):
    validity is not proven monotone in kappa, so they are certified too.
@@ -154,6 +156,18 @@ def tune_kappa(world: World, progress: ProgressFn | None = None) -> Tuning:
                 hi = nxt
                 break
             lo = nxt
+        if hi is None:  # nothing above: a kappa so large that V is flat to rounding?
+            lo, below = None, k
+            while below > KAPPA_MIN and hi is None:
+                below = max(KAPPA_MIN, below / 2.0)
+                if valid(below, "bracketing", 0.1):
+                    hi = below
+            while hi is not None and hi > KAPPA_MIN and lo is None:
+                nxt = max(KAPPA_MIN, hi / 2.0)
+                if valid(nxt, "bracketing", 0.1):
+                    hi = nxt
+                else:
+                    lo = nxt
     if hi is not None and lo is not None:
         steps = max(1, math.ceil(math.log2(math.log(hi / lo) / math.log1p(TOLERANCE))))
         done = 0
@@ -199,33 +213,41 @@ def tune_kappa(world: World, progress: ProgressFn | None = None) -> Tuning:
 
 
 _KAPPA_LINE = re.compile(r"^(\s*kappa\s*=\s*)([^#\s]+)(.*)$")
+#: kappa inside a one-line inline table, ``gains = { kappa = 5.0, ... }`` (the form the
+#: missing-table fix suggests): group 1 ends just before the number.
+_INLINE_KAPPA = re.compile(r"^(\s*gains\s*=\s*\{\s*(?:[^}]*?,\s*)?kappa\s*=\s*)([^,}\s#]+)(.*)$")
 
 
 def world_text_with_kappa(data: bytes, source: str, kappa: float) -> bytes:
     """The world file's bytes with [gains].kappa set to ``kappa`` (comments kept).
 
-    Raises WorldError if the file does not spell kappa as ``kappa = NUMBER`` on its own
-    line in the [gains] table (e.g. an inline table), or if the copy does not parse back
-    to the same world with the new kappa.
+    kappa may be written as ``kappa = NUMBER`` on its own line in the [gains] table, or
+    inside a one-line inline table ``gains = { kappa = NUMBER, ... }`` before any table.
+    Raises WorldError if it is written otherwise, or if the copy does not parse back to
+    the same world with the new kappa.
     """
     text = data.decode("utf-8-sig")
     lines = text.splitlines(keepends=True)
-    table, hit = None, None
+    table, hit, pattern = None, None, _KAPPA_LINE
     for i, line in enumerate(lines):
         stripped = line.strip()
         if stripped.startswith("["):
             table = stripped.split("#", 1)[0].strip()
         elif table == "[gains]" and _KAPPA_LINE.match(line.rstrip("\r\n")):
-            hit = i
+            hit, pattern = i, _KAPPA_LINE
+        elif table is None and _INLINE_KAPPA.match(line.rstrip("\r\n")):
+            hit, pattern = i, _INLINE_KAPPA
+    by_hand = f"set kappa = {kappa!r} in [gains] by hand"
     if hit is None:
         raise WorldError(
             f"{source}: [gains].kappa",
-            "cannot be rewritten: not written as `kappa = NUMBER` on its own line in [gains]",
-            "edit kappa by hand to the value printed",
+            "cannot be rewritten: not written as `kappa = NUMBER` on its own line in [gains] "
+            "or in a one-line `gains = { kappa = NUMBER, ... }`",
+            by_hand,
         )
     body = lines[hit].rstrip("\r\n")
     ending = lines[hit][len(body) :]
-    m = _KAPPA_LINE.match(body)
+    m = pattern.match(body)
     lines[hit] = f"{m.group(1)}{kappa!r}{m.group(3)}{ending}"
     out = "".join(lines).encode()
     before = parse_world(data, source=source, name="w")
@@ -236,6 +258,6 @@ def world_text_with_kappa(data: bytes, source: str, kappa: float) -> bytes:
         raise WorldError(
             f"{source}: [gains].kappa",
             "the rewritten copy does not parse back to the same world",
-            "edit kappa by hand to the value printed",
+            by_hand,
         )
     return out

@@ -83,10 +83,13 @@ class Verdict:
 
     def error(self, world: World, override: str = "--allow-invalid") -> InvalidWorld:
         where = "" if world.source.endswith("(bundled)") else f" {world.source}"
+        # Spurious minima go with kappa too small; a degenerate point or a failed
+        # certification may also come from a kappa so large that V is flat to rounding.
+        verb = "raise" if self.spurious_minima else "change"
         return InvalidWorld(
             world.source,
             self.problem(),
-            f"raise [gains].kappa: run `nfgen tune-kappa{where}` for the smallest certified "
+            f"{verb} [gains].kappa: run `nfgen tune-kappa{where}` for the smallest certified "
             f"value (or pass {override} to go on with this world anyway)",
         )
 

@@ -30,7 +30,11 @@ def run(args: argparse.Namespace) -> int:
     if target is not None and (target.is_dir() or not target.parent.is_dir()):
         raise UsageError(
             "--write",
-            f"{target} is a directory" if target.is_dir() else f"{target.parent} does not exist",
+            f"{target} is a directory"
+            if target.is_dir()
+            else f"{target.parent} is not a directory"
+            if target.parent.exists()
+            else f"{target.parent} does not exist",
             "give the path of a file in an existing directory",
         )
     from nfgen.commands.output import progress_bar
@@ -55,10 +59,11 @@ def run(args: argparse.Namespace) -> int:
     text = render_text(result, world.name, payload.get("written"), payload["beta_scale_hint"])
     emit(args, payload, text)
     if not result.certified:
+        tried = sorted(t["kappa"] for t in result.tried)
         print(
-            f"nfgen tune-kappa: check failed: no kappa up to {result.tried[-1]['kappa']:g} "
-            "makes V a certified navigation function (see nfgen critical-points at the "
-            "largest value); nothing written",
+            f"nfgen tune-kappa: check failed: none of the {len(tried)} kappa values tried "
+            f"({tried[0]:g} .. {tried[-1]:g}) makes V a certified navigation function (see "
+            "nfgen critical-points at one of them); nothing written",
             file=sys.stderr,
         )
         return EXIT_CHECK_FAILED
@@ -92,16 +97,24 @@ def render_text(r: Tuning, world: str, written: dict | None, hint: str | None = 
         )
         if above:
             lines.append(f"  checked above: {above}")
+        why = (
+            ": just above the threshold V is nearly flat where a minimum and a saddle merged"
+            if r.kappa_lower is not None
+            else ""
+        )
         lines.append(
             f"  recommended kappa = {r.recommended:g} (certified + {100 * MARGIN:g} % margin, "
-            f"rounded up; {'certified' if r.recommended_certified else 'NOT certified'}): "
-            "just above the threshold V is nearly flat where a minimum and a saddle merged"
+            f"rounded up; {'certified' if r.recommended_certified else 'NOT certified'}){why}"
         )
         if hint:
-            lines.append(f"  at the recommended kappa V is flat over much of the room: {hint}")
+            lines.append(
+                f"  at the recommended kappa V is flat over much of the free space: {hint}"
+            )
     b = r.sufficient_bound
-    value = "-" if b.get("value") is None else f"{b['value']:.6g}"
-    lines.append(f"  {b.get('name', 'sufficient bound')}: {value} ({b.get('note', '')})")
+    if b.get("value") is None:  # the reason is in the JSON note and docs/validity.md
+        lines.append(f"  {b.get('name', 'sufficient bound')}: not computed (docs/validity.md)")
+    else:
+        lines.append(f"  {b.get('name', 'sufficient bound')}: {b['value']:.6g}")
     lines.append(f"  {r.evaluations} evaluation(s), {r.seconds:.1f} s")
     if written:
         lines.append(f"wrote {written['path']} with kappa = {written['kappa']:g}")

@@ -122,6 +122,8 @@ def random_starts(world: World, n: int, seed: int = 0) -> np.ndarray:
 
     if not 0 <= n <= MAX_POSES:
         raise ArgumentError("n", f"{n} poses is not in 0..{MAX_POSES}", "give a smaller n")
+    if not 0 <= seed < 2**64:
+        raise ArgumentError("seed", f"seed {seed} is negative or too large", "give 0 .. 2^64 - 1")
     rng = np.random.default_rng(seed)
     (cx, cy), r = world.workspace.center, world.workspace.radius
     low, high = [cx - r, cy - r, -np.pi], [cx + r, cy + r, np.pi]

@@ -210,8 +210,15 @@ def clearance_violation(world: World, pose: Sequence[float]) -> str | None:
 
 
 def free_space_violation(world: World, pose: Sequence[float]) -> str | None:
-    """Why ``pose`` is not in the closed free space, or None if it is (float test)."""
+    """Why ``pose`` is not in the closed free space, or None if it is (float test).
+
+    A heading beyond +-MAX_LENGTH rad is refused too: V is not periodic in theta (it
+    grows with (theta - theta_goal)^2), and such a heading overflows the float build and
+    the reference's digit estimate.
+    """
     px_, py_ = float(pose[0]), float(pose[1])
+    if len(pose) > 2 and not abs(float(pose[2])) <= MAX_LENGTH:
+        return f"at a heading of {float(pose[2]):g} rad, beyond +-{MAX_LENGTH:g} rad"
     ws = world.workspace
     if isinstance(ws, Workspace):
         if (px_ - ws.center[0]) ** 2 + (py_ - ws.center[1]) ** 2 > ws.radius**2:

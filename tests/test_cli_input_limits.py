@@ -1,0 +1,41 @@
+"""Command-line values a user can mistype that once gave a traceback or a silent wrap:
+a heading of 1e300 rad (OverflowError in the reference's digit estimate; the float build
+overflows (theta - theta_goal)^2) and a negative --seed (numpy's ValueError in sweep;
+simulate wrapped it to 2^64 - 1). Each must give exit 2 and one line naming the flag."""
+
+from __future__ import annotations
+
+import pytest
+from conftest import run_cli
+
+from nfgen.world import default_world, free_space_violation
+
+
+@pytest.mark.parametrize(
+    ("argv", "flag"),
+    [
+        (("eval", "--pose", "1,0.5,1e300"), "--pose"),
+        (("eval", "--pose", "1,0.5,-2e4", "--backend", "c"), "--pose"),
+        (("linearize", "--at", "0,0,1e300"), "--at"),
+        (("simulate", "--start", "-2,-0.48,1e300", "--duration", "1"), "--start"),
+        (("simulate", "--start", "-2,-0.48,1.5", "--duration", "1", "--seed", "-1"), "--seed"),
+        (("sweep", "--random", "2", "--workers", "1", "--seed", "-1"), "--seed"),
+        (("sweep", "--random", "2", "--workers", "1", "--seed", "-1", "--json"), "--seed"),
+    ],
+)
+def test_out_of_range_values_are_refused_under_their_flag(argv, flag) -> None:
+    proc = run_cli(*argv)
+    assert proc.returncode == 2, (proc.returncode, proc.stderr[-2000:])
+    assert "Traceback" not in proc.stderr + proc.stdout
+    if "--json" in argv:
+        assert f'"place": "{flag}"' in proc.stdout
+    else:
+        lines = proc.stderr.splitlines()
+        assert len(lines) == 1 and f"error: {flag}: " in lines[0], lines
+
+
+def test_heading_limit_is_the_coordinate_limit() -> None:
+    world = default_world()
+    assert free_space_violation(world, (-2.0, -0.48, 1.0e4)) is None
+    assert "heading" in free_space_violation(world, (-2.0, -0.48, -1.0001e4))
+    assert free_space_violation(world, (-2.0, -0.48)) is None  # positions only
