@@ -52,6 +52,17 @@ def _fmt(v) -> str:
     return str(v)
 
 
+def controller_error_lines(summary: dict, indent: str = "") -> list[str]:
+    """A line when the generated controller refused steps (the robot then stands still)."""
+    n = summary.get("controller_errors") or 0
+    if not n:
+        return []
+    return [
+        f"{indent}WARNING: the controller returned an error code at {n} step(s) (the robot "
+        "stood still there; docs/deploy.md lists the codes)"
+    ]
+
+
 def summary_lines(summary: dict, eps_s: float | None) -> list[str]:
     rows = []
     for key, label, unit in SUMMARY_ROWS:
@@ -160,6 +171,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     payload = {"world": world.name, "start": list(start), "options": options} | summary
     lines = [f"world {world.name}, algorithm {args.algorithm}, start {fmt_pose(start)}"]
     lines += summary_lines(summary, used)
+    lines += controller_error_lines(summary)
     if plot_dir is not None:
         from nfgen.experiments.plots import run_figure
 
@@ -184,6 +196,12 @@ def setup_experiment(p: argparse.ArgumentParser):
         nargs="+",
         metavar="N",
         help="experiment numbers 1..5 (before or after the world file)",
+    )
+    p.add_argument(
+        "--start",
+        metavar="X,Y,TH",
+        help="start pose of experiments 1 and 2 [m, m, rad] (default the paper's "
+        "-2,-0.48,1.5); 3-5 start at the saddle nearest (-1.73, 0)",
     )
     p.add_argument("--plot", metavar="DIR", help="write plots (PNG and SVG) into DIR")
     p.add_argument(
@@ -214,7 +232,7 @@ def _with_unit(value, key: str) -> str:
 
 def run_experiment_cmd(args: argparse.Namespace) -> int:
     from nfgen.commands.output import progress_bar
-    from nfgen.experiments.experiments import EXPERIMENTS, run_experiment
+    from nfgen.experiments.experiments import EXPERIMENTS, experiment_start, run_experiment
     from nfgen.experiments.summary import clearances, eps_s_used, is_paper_world
 
     # The world file may come before or after the numbers ("nfgen experiment 1 2" parses
@@ -231,6 +249,11 @@ def run_experiment_cmd(args: argparse.Namespace) -> int:
         raise UsageError("N", f"experiments are numbered 1-5, got {numbers}", "give numbers 1..5")
     world = load_world(world_arg, args.name)
     require_generated_shapes(world, "nfgen experiment")
+    start = None
+    if args.start is not None:
+        start = parse_numbers(args.start, 3, "--start", "X,Y,THETA, e.g. --start -2,-0.48,1.5")
+    for n in numbers:  # before anything runs: a start outside this world, no saddle
+        experiment_start(world, n, start) if EXPERIMENTS[n].start == "paper" else None
     require_valid(world, args)
     plot_dir = plot_directory(args.plot, "the experiments' PNG and SVG figures")
     paper_world = is_paper_world(world)
@@ -240,37 +263,42 @@ def run_experiment_cmd(args: argparse.Namespace) -> int:
             f"world {world.name} is not the paper's: the paper's figures (Sec. 6) do not apply "
             "and are not shown"
         )
+    elif start is not None and any(EXPERIMENTS[n].start == "paper" for n in numbers):
+        lines.append("--start is not the paper's: its figures are not shown for experiments 1, 2")
     with progress_bar(args, "experiment") as progress:
         runs = {}
         for i, n in enumerate(numbers):
             if progress:
                 progress(i, len(numbers), f"experiment {n}")
-            runs[n] = run_experiment(world, n, args.precision)
+            runs[n] = run_experiment(world, n, args.precision, start)
     for n in numbers:
         exp = EXPERIMENTS[n]
         res, ours = runs[n]
         ours |= clearances(world, res.log["x"], res.log["y"])
         used = eps_s_used(world, exp.options)
         ours["eps_s"] = used
-        # "paper" stays in the JSON (a public key), null where the world is not the paper's.
-        entry = {"title": exp.title, "ours": ours, "paper": exp.paper if paper_world else None}
-        figure = f" ({exp.paper['figure']})" if paper_world else ""
+        # "paper" stays in the JSON (a public key), null where the paper's figures do not
+        # apply: another world, or another start (--start, experiments 1 and 2).
+        applies = paper_world and (start is None or exp.start == "saddle")
+        entry = {"title": exp.title, "ours": ours, "paper": exp.paper if applies else None}
+        figure = f" ({exp.paper['figure']})" if applies else ""
         lines.append(f"experiment {n}: {exp.title}{figure}, start {fmt_pose(ours['start'])}")
         for key in (k for k in exp.paper if k not in ("figure", "note")):
             value = _with_unit(ours.get(key), key)
             if key == "t_converge" and ours.get(key) is None:  # say for how long it ran
                 value = f"> {float(res.log['t'][-1]):g} s"
             row = f"  {key:28s} ours {value:>12s}"
-            if paper_world:
+            if applies:
                 row += f"   paper {_with_unit(exp.paper[key], key)}"
             lines.append(row)
-        if paper_world and "note" in exp.paper:
+        if applies and "note" in exp.paper:
             lines.append(f"  paper: {exp.paper['note']}")
         for key in ("obstacle_clearance", "workspace_clearance"):
             lines.append(f"  {key:28s} ours {_with_unit(ours[key], 'x') + ' m':>12s}")
         lines.append(
-            f"  never inside an obstacle     {'yes' if ours['min_clearance'] > 0 else 'NO'}"
+            f"  never outside the free space {'yes' if ours['min_clearance'] > 0 else 'NO'}"
         )
+        lines += controller_error_lines(ours, "  ")
         if plot_dir is not None:
             from nfgen.experiments.plots import run_figure
 
@@ -285,7 +313,7 @@ def run_experiment_cmd(args: argparse.Namespace) -> int:
     t2 = results.get("2", {}).get("ours", {}).get("t_converge")
     if t1 and t2:
         payload["ratio_reference_to_new"] = t2 / t1
-        paper = " (paper: 15 s, 30 s, ratio 2.0)" if paper_world else ""
+        paper = " (paper: 15 s, 30 s, ratio 2.0)" if paper_world and start is None else ""
         lines.append(
             f"convergence: new {t1:.2f} s, reference {t2:.2f} s, ratio {t2 / t1:.2f}{paper}"
         )

@@ -9,11 +9,13 @@ because of measurement noise, so experiment 5 adds Gaussian pose noise (EXP5_NOI
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from nfgen.analysis.runs import saturation_intervals
+from nfgen.errors import ArgumentError
 from nfgen.runtime.sim import SimOptions, SimResult, simulator
-from nfgen.world import World
+from nfgen.world import World, clearance_violation, free_space_violation
 
 PAPER_START = (-2.0, -0.48, 1.5)
 #: [m, rad] measurement noise of experiment 5 (docs/experiments.md discusses the choice).
@@ -81,13 +83,43 @@ def saddle_start(world: World) -> tuple[float, float, float]:
     from nfgen.analysis.critical import find_critical_points
 
     saddles = [c.q for c in find_critical_points(world) if c.kind == "saddle"]
+    if not saddles:
+        raise ArgumentError(
+            "world",
+            f"world {world.name} has no saddle point, where experiments 3-5 start",
+            "run experiments 1 and 2, or add an obstacle",
+        )
     best = min(saddles, key=lambda q: (q[0] + 1.73) ** 2 + q[1] ** 2)
     return (float(best[0]), float(best[1]), float(world.goal[2]))
 
 
-def run_experiment(world: World, number: int, precision: str = "double") -> tuple[SimResult, dict]:
+def experiment_start(
+    world: World, number: int, start: Sequence[float] | None = None
+) -> tuple[float, float, float]:
+    """Where experiment ``number`` starts: ``start`` or the paper's pose for 1 and 2 (the
+    paper's pose must then lie in this world's free space), the saddle for 3-5."""
+    if EXPERIMENTS[number].start == "saddle":
+        return saddle_start(world)
+    q = PAPER_START if start is None else tuple(float(v) for v in start)
+    why = free_space_violation(world, q) or clearance_violation(world, q)
+    if why:
+        whose = "the paper's start" if start is None else "the start"
+        raise ArgumentError(
+            "start",
+            f"experiment {number} starts at {whose} {list(q)}, which in world {world.name} "
+            f"is {why}",
+            "give a start pose in this world's free space",
+        )
+    return q  # type: ignore[return-value]
+
+
+def run_experiment(
+    world: World, number: int, precision: str = "double", start: Sequence[float] | None = None
+) -> tuple[SimResult, dict]:
+    """Experiment ``number`` in ``world``; ``start`` replaces the paper's start pose of
+    experiments 1 and 2 (:func:`experiment_start`)."""
     exp = EXPERIMENTS[number]
-    start = PAPER_START if exp.start == "paper" else saddle_start(world)
+    start = experiment_start(world, number, start)
     opts = SimOptions(**{**exp.options.__dict__, "duration": exp.duration})
     res = simulator(world, precision).run(start, opts)
     ours = res.summary()
