@@ -262,3 +262,20 @@ def test_random_shaped_worlds_parse_or_give_a_world_error() -> None:
             parse(text)
 
     run()
+
+
+def test_the_documented_shapes_example_is_a_valid_world() -> None:
+    """docs/world-format.md's shapes block, pasted with the first block's other tables (a
+    new user's audit found its box crossing the room's wall)."""
+    import re
+    from pathlib import Path
+
+    from nfgen.world import parse_world
+
+    doc = (Path(__file__).parent.parent / "docs" / "world-format.md").read_text()
+    first, shapes = re.findall(r"```toml\n(.*?)```", doc, flags=re.S)[:2]
+    tables = re.split(r"(?m)^(?=\[)", first)
+    rest = [t for t in tables if t.startswith(("[goal]", "[gains]", "[saddle]", "[robot]"))]
+    assert len(rest) == 4 and "shape = \"box\"" in shapes
+    world = parse_world((shapes + "\n" + "".join(rest)).encode(), source="doc.toml", name="doc")
+    assert {o.kind for o in world.obstacles} == {"ellipse", "box", "polynomial"}
