@@ -276,6 +276,6 @@ def test_the_documented_shapes_example_is_a_valid_world() -> None:
     first, shapes = re.findall(r"```toml\n(.*?)```", doc, flags=re.S)[:2]
     tables = re.split(r"(?m)^(?=\[)", first)
     rest = [t for t in tables if t.startswith(("[goal]", "[gains]", "[saddle]", "[robot]"))]
-    assert len(rest) == 4 and "shape = \"box\"" in shapes
+    assert len(rest) == 4 and 'shape = "box"' in shapes
     world = parse_world((shapes + "\n" + "".join(rest)).encode(), source="doc.toml", name="doc")
     assert {o.kind for o in world.obstacles} == {"ellipse", "box", "polynomial"}

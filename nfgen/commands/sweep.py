@@ -143,6 +143,9 @@ def run_sweep_cmd(args: argparse.Namespace) -> int:
         f"wall time          {s['wall_s']:.2f} s, {_fmt(s['poses_per_s'])} poses/s on "
         f"{s['workers']} worker{'s' if s['workers'] != 1 else ''} ({s['backend']})",
     ]
+    if s["min_clearance"] is not None:
+        kind = "" if s["min_clearance_kind"] == "exact" else " (a lower bound, see --json)"
+        lines.append(f"min clearance [m]  {s['min_clearance']:.4g} over all runs{kind}")
     if s["controller_errors"]:
         lines.append(f"controller errors  in {s['controller_errors']} runs (see --json)")
     if args.plot:

@@ -82,7 +82,7 @@ def grid_starts(world: World, nx: int, ny: int, nth: int = 1) -> np.ndarray:
         ``(n, 3)`` poses ``[x, y, theta]``, ordered by y, then x, then heading; only those
         for which :func:`nfgen.world.free_space_violation` finds nothing.
     """
-    from nfgen.world import free_space_violation
+    from nfgen.world import clear_of_boundaries, free_space_violation
 
     if nx * ny * nth > MAX_POSES * 4:  # the free space holds at most ~pi/4 of the square
         raise ArgumentError(
@@ -92,6 +92,9 @@ def grid_starts(world: World, nx: int, ny: int, nth: int = 1) -> np.ndarray:
         )
     xs, ys, headings = grid_axes(world, nx, ny, nth)
     free = [(x, y) for y in ys for x in xs if free_space_violation(world, (x, y, 0.0)) is None]
+    if free:  # and not on a boundary: the starts nfgen simulate accepts
+        keep = clear_of_boundaries(world, *np.array(free).T)
+        free = [p for p, k in zip(free, keep, strict=True) if k]
     poses = [(x, y, th) for x, y in free for th in headings]
     return np.array(poses, dtype=float).reshape(-1, 3)
 
@@ -118,7 +121,7 @@ def random_starts(world: World, n: int, seed: int = 0) -> np.ndarray:
     numpy.ndarray
         ``(n, 3)`` poses ``[x, y, theta]``.
     """
-    from nfgen.world import free_space_violation
+    from nfgen.world import clear_of_boundaries, free_space_violation
 
     if not 0 <= n <= MAX_POSES:
         raise ArgumentError("n", f"{n} poses is not in 0..{MAX_POSES}", "give a smaller n")
@@ -133,6 +136,7 @@ def random_starts(world: World, n: int, seed: int = 0) -> np.ndarray:
         cand = rng.uniform(low, high, size=(_RANDOM_BATCH, 3))
         drawn += _RANDOM_BATCH
         keep = cand[[free_space_violation(world, c) is None for c in cand]]
+        keep = keep[clear_of_boundaries(world, keep[:, 0], keep[:, 1])] if len(keep) else keep
         out.append(keep[: n - have])
         have += len(out[-1])
         if have == 0 and drawn >= 100 * _RANDOM_BATCH:
@@ -143,7 +147,7 @@ def random_starts(world: World, n: int, seed: int = 0) -> np.ndarray:
 
 
 def check_starts(world: World, starts: Sequence[Sequence[float]] | np.ndarray) -> list:
-    from nfgen.world import free_space_violation
+    from nfgen.world import clear_of_boundaries, clearance_violation, free_space_violation
 
     arr = np.asarray(starts, dtype=float)
     if arr.size == 0:
@@ -163,4 +167,11 @@ def check_starts(world: World, starts: Sequence[Sequence[float]] | np.ndarray) -
             raise ArgumentError(
                 "starts", f"start pose {list(pose)} is {why}", "start in the free space"
             )
+    clear = clear_of_boundaries(world, arr[:, 0], arr[:, 1])
+    if not clear.all():
+        pose = out[int(np.argmin(clear))]
+        why = clearance_violation(world, pose)
+        raise ArgumentError(
+            "starts", f"start pose {list(pose)} is {why}", "start in the free space"
+        )
     return out

@@ -46,8 +46,9 @@ class PoseOutcome:
     """The closed loop from one start pose.
 
     ``t_converge`` is the first time after which ||q - goal|| < 0.01 until the end of the
-    run (None: not converged within the duration); ``code`` is the first non-zero
-    controller error code of the run (0: none).
+    run (None: not converged within the duration); ``min_clearance`` [m] is the C
+    simulator's smallest clearance along the run (:attr:`SweepResult.min_clearance_kind`);
+    ``code`` is the first non-zero controller error code of the run (0: none).
     """
 
     start: tuple[float, float, float]
@@ -141,7 +142,25 @@ class SweepResult:
             "workers": self.workers,
             "backend": self.backend,
             "controller_errors": sum(p.code != 0 for p in self.poses),
+            "min_clearance": min(
+                (p.min_clearance for p in self.poses if math.isfinite(p.min_clearance)),
+                default=None,
+            ),
+            "min_clearance_kind": self.min_clearance_kind,
         }
+
+    @property
+    def min_clearance_kind(self) -> str:
+        """What the poses' ``min_clearance`` is: the C simulator's clearance, exact for
+        circles, a lower bound for other shapes (nfgen simulate reports the exact one)."""
+        from nfgen.world.shapes import is_circle_world
+
+        if is_circle_world(self.world):
+            return "exact"
+        return (
+            "lower bound: shapes by their circumscribed circles, a box room by its "
+            "inscribed ellipse, 0 within them (nfgen simulate gives the exact clearance)"
+        )
 
     def to_json(self) -> dict[str, Any]:
         """The summary at the top level, the options, and the per-pose list under ``poses``."""

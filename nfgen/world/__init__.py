@@ -27,6 +27,7 @@ from nfgen.world.constants import (
     MIN_POSITIVE,
 )
 from nfgen.world.geometry import (
+    clear_of_boundaries,
     clearance_tolerance,
     clearance_violation,
     free_space_violation,
@@ -77,6 +78,7 @@ __all__ = [
     "WorkspaceShape",
     "World",
     "check_name",
+    "clear_of_boundaries",
     "clearance_tolerance",
     "clearance_violation",
     "default_world",

@@ -200,13 +200,54 @@ def clearance_violation(world: World, pose: Sequence[float]) -> str | None:
     inside/outside test but makes V's Hessian huge there (e.g. 2122 I at 4e-17 m); the
     tolerance :data:`CLEARANCE_REL` times the workspace radius is far above rounding (in
     double and float) and far below any physical safety margin. For shapes other than
-    circles the distance is the conservative bound of :func:`nearest_boundary`.
+    circles one interval test on the square of half-width tolerance decides first; where
+    it cannot, the conservative bound of :func:`nearest_boundary`.
     """
-    d, which = nearest_boundary(world, float(pose[0]), float(pose[1]))
+    x, y = float(pose[0]), float(pose[1])
+    if _certainly_clear(world, x, y)[0]:
+        return None
+    d, which = nearest_boundary(world, x, y)
     tol = clearance_tolerance(world)
     if d >= tol:
         return None
     return f"{d:.3g} m from {which}, closer than the clearance tolerance {tol:g} m"
+
+
+def _certainly_clear(world: World, x, y):
+    """Where every boundary is certainly at least the clearance tolerance away: circles
+    exactly, other shapes by one interval test on the square of that half-width
+    (:func:`shapecheck.farther_than`: it holds the disc, so no boundary is within)."""
+    import numpy as np
+
+    x, y = np.atleast_1d(np.asarray(x, dtype=float)), np.atleast_1d(np.asarray(y, dtype=float))
+    tol = clearance_tolerance(world)
+    ws = world.workspace
+    if isinstance(ws, Workspace):
+        ok = ws.radius - np.hypot(x - ws.center[0], y - ws.center[1]) >= tol
+    else:
+        from nfgen.world.shapecheck import farther_than
+
+        ok = farther_than(ws, x, y, tol)
+    for o in world.obstacles:
+        if isinstance(o, Obstacle):
+            ok &= np.hypot(x - o.center[0], y - o.center[1]) - o.rho >= tol
+            continue
+        c, r = _shapes().bounding_circle(o)
+        near = ok & (np.hypot(x - c[0], y - c[1]) - r < tol)
+        if near.any():
+            from nfgen.world.shapecheck import farther_than
+
+            ok[near] = farther_than(o, x[near], y[near], tol)
+    return ok
+
+
+def clear_of_boundaries(world: World, x, y):
+    """A boolean array: where :func:`clearance_violation` finds nothing, for many points
+    at once (the start poses of a sweep), with one vectorised test for most of them."""
+    ok = _certainly_clear(world, x, y)
+    for i in (~ok).nonzero()[0]:  # near a boundary, or the enclosure too wide: decide
+        ok[i] = clearance_violation(world, (float(x[i]), float(y[i]))) is None
+    return ok
 
 
 def free_space_violation(world: World, pose: Sequence[float]) -> str | None:

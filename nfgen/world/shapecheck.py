@@ -307,6 +307,16 @@ def distance_bound(shape: Shape | WorkspaceShape, x: float, y: float) -> float:
     return float(distance_bounds(shape, np.array([x]), np.array([y]))[0])
 
 
+def farther_than(
+    shape: Shape | WorkspaceShape, x: np.ndarray, y: np.ndarray, h: float
+) -> np.ndarray:
+    """Where the boundary of ``shape`` is certainly farther than ``h`` from (x, y): the
+    interval enclosure of its function on the square of half-width h excludes zero (one
+    evaluation per point; False does not prove the boundary near)."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    return np.asarray(_fn(shape)(Interval(x - h, x + h), Interval(y - h, y + h)).excludes_zero())
+
+
 def distance_bounds(shape: Shape | WorkspaceShape, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """:func:`distance_bound` at many points at once: for each, the largest half-width h
     of a square around it on which the interval enclosure of the shape's function
