@@ -63,6 +63,20 @@ def controller_error_lines(summary: dict, indent: str = "") -> list[str]:
     ]
 
 
+def escape_blocked_lines(summary: dict, indent: str = "") -> list[str]:
+    """A line when the robot stopped at a flat point and the clearance guard kept the
+    escape of eq. (27) from starting (experiments.summary.escape_blocked)."""
+    b = summary.get("escape_blocked")
+    if not b:
+        return []
+    return [
+        f"{indent}WARNING: the robot stopped where ||grad V|| < eps_s, but no escape started: "
+        f"the clearance guard (docs/saddle.md) needs up to {b['reach']:.3g} m, one period's "
+        f"reach (a1 + b1) 2 pi / w, and the controller's clearance bound is {b['clearance']:.3g}"
+        " m there; lower [saddle].a1 and b1, or raise w, to escape near this boundary"
+    ]
+
+
 def summary_lines(summary: dict, eps_s: float | None) -> list[str]:
     rows = []
     for key, label, unit in SUMMARY_ROWS:
@@ -165,13 +179,13 @@ def run_simulate(args: argparse.Namespace) -> int:
         quantum=args.quantum,
     )
     res = simulator(world, args.precision, args.bundle and Path(args.bundle)).run(start, opts)
-    summary = run_summary(world, res)
     used = eps_s_used(world, opts)
+    summary = run_summary(world, res, used)
     options = opts.__dict__ | {"eps_s": used}  # as used: the world's unless --saddle gave one
     payload = {"world": world.name, "start": list(start), "options": options} | summary
     lines = [f"world {world.name}, algorithm {args.algorithm}, start {fmt_pose(start)}"]
     lines += summary_lines(summary, used)
-    lines += controller_error_lines(summary)
+    lines += controller_error_lines(summary) + escape_blocked_lines(summary)
     if plot_dir is not None:
         from nfgen.experiments.plots import run_figure
 
@@ -233,7 +247,7 @@ def _with_unit(value, key: str) -> str:
 def run_experiment_cmd(args: argparse.Namespace) -> int:
     from nfgen.commands.output import progress_bar
     from nfgen.experiments.experiments import EXPERIMENTS, experiment_start, run_experiment
-    from nfgen.experiments.summary import clearances, eps_s_used, is_paper_world
+    from nfgen.experiments.summary import clearances, eps_s_used, escape_blocked, is_paper_world
 
     # The world file may come before or after the numbers ("nfgen experiment 1 2" parses
     # "1" as the world, "nfgen experiment 1 my.toml" puts the file among the numbers).
@@ -277,6 +291,7 @@ def run_experiment_cmd(args: argparse.Namespace) -> int:
         ours |= clearances(world, res.log["x"], res.log["y"])
         used = eps_s_used(world, exp.options)
         ours["eps_s"] = used
+        ours["escape_blocked"] = escape_blocked(world, res, used)
         # "paper" stays in the JSON (a public key), null where the paper's figures do not
         # apply: another world, or another start (--start, experiments 1 and 2).
         applies = paper_world and (start is None or exp.start == "saddle")
@@ -298,7 +313,7 @@ def run_experiment_cmd(args: argparse.Namespace) -> int:
         lines.append(
             f"  never outside the free space {'yes' if ours['min_clearance'] > 0 else 'NO'}"
         )
-        lines += controller_error_lines(ours, "  ")
+        lines += controller_error_lines(ours, "  ") + escape_blocked_lines(ours, "  ")
         if plot_dir is not None:
             from nfgen.experiments.plots import run_figure
 

@@ -43,11 +43,30 @@ def eps_s_used(world: World, options: SimOptions) -> float | None:
     return options.eps_s if options.eps_s is not None else world.saddle.eps_s
 
 
-def run_summary(world: World, result: SimResult) -> dict:
-    """SimResult.summary() with the clearances split and the tolerances stated."""
+def escape_blocked(world: World, result: SimResult, eps_s: float | None) -> dict | None:
+    """Why the robot stands still at the end of a run without an escape, if the clearance
+    guard of docs/saddle.md is the reason: it stopped where ||grad V|| < eps_s, no escape
+    was running, and the controller's clearance bound there is below the largest reach of
+    one period of eq. (27), (a1 + b1) 2 pi / w (the guard compares with the reach of the
+    amplitudes it would use, at most this). None otherwise."""
+    log = result.log
+    if eps_s is None or not len(log["t"]) or log["saddle_active"][-1]:
+        return None
+    s = world.saddle
+    reach = (abs(s.a1) + abs(s.b1)) * 2.0 * np.pi / s.w
+    clearance = float(log["clearance"][-1])
+    if float(log["grad_norm"][-1]) < eps_s and clearance < reach:
+        return {"clearance": clearance, "reach": float(reach)}
+    return None
+
+
+def run_summary(world: World, result: SimResult, eps_s: float | None = None) -> dict:
+    """SimResult.summary() with the clearances split, the tolerances stated and, with the
+    run's eps_s, whether the clearance guard kept an escape from starting at its end."""
     out = result.summary()
     out |= clearances(world, result.log["x"], result.log["y"])
     out["convergence_tolerance"] = dict(CONVERGENCE_TOLERANCE)
+    out["escape_blocked"] = escape_blocked(world, result, eps_s)
     return out
 
 
