@@ -1,6 +1,6 @@
 """Command-line values a user can mistype that once gave a traceback or a silent wrap:
 a heading of 1e300 rad (OverflowError in the reference's digit estimate; the float build
-overflows (theta - theta_goal)^2) and a negative --seed (numpy's ValueError in sweep;
+overflows (theta - theta_goal)^2), --dps 100000 (minutes without output) and a negative --seed (numpy's ValueError in sweep;
 simulate wrapped it to 2^64 - 1). Each must give exit 2 and one line naming the flag."""
 
 from __future__ import annotations
@@ -16,6 +16,8 @@ from nfgen.world import default_world, free_space_violation
     [
         (("eval", "--pose", "1,0.5,1e300"), "--pose"),
         (("eval", "--pose", "1,0.5,-2e4", "--backend", "c"), "--pose"),
+        (("eval", "--pose", "1,0.5,0", "--dps", "100000"), "--dps"),
+        (("eval", "--pose", "1,0.5,0", "--dps", "29"), "--dps"),
         (("linearize", "--at", "0,0,1e300"), "--at"),
         (("simulate", "--start", "-2,-0.48,1e300", "--duration", "1"), "--start"),
         (("simulate", "--start", "-2,-0.48,1.5", "--duration", "1", "--seed", "-1"), "--seed"),

@@ -275,3 +275,20 @@ def test_critical_points_tables_fit_the_terminal(capsys, monkeypatch) -> None:
     # The four saddles of the paper world at +-1.7366 on the axes (Sec. 6.3), digits whole.
     assert out.count("1.736648994506670") == 4 and out.count(" saddle ") == 4
     assert "certification: passed" in out
+
+
+def test_headline_in_another_world_leaves_out_the_paper_experiment_rows() -> None:
+    """A user's world re-enacts Sec. 6's experiments; their claims are not counted in the
+    headline there (the audit's world showed 18 of 50, the paper's 17 of 50)."""
+    import dataclasses
+
+    rows = _verdicts()
+    paper_row = dataclasses.replace(rows[0], key="sec62", paper_specific=True)
+    rows = [paper_row, *rows[1:]]
+    wrong_elsewhere = sum(not v.holds for v in rows[1:])
+    here = summary_line(rows)
+    there = summary_line(rows, paper_world=False)
+    assert here.startswith(f"{wrong_elsewhere + 1} of {len(rows)} ")
+    assert there.startswith(f"{wrong_elsewhere} of {len(rows) - 1} ")
+    assert "Not counted: 1 claim about the paper's own experiments" in there
+    assert "1 does not hold here" in there

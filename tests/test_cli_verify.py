@@ -111,7 +111,10 @@ def test_verify_rows_in_reading_order_with_a_summary(seven) -> None:
     assert orders == sorted(orders)
     s = seven["out"]["summary"]
     assert s["total"] == len(checks) and s["do_not_hold"] == sum(not c["holds"] for c in checks)
-    assert f"of {len(checks)} printed formulas or claims" in s["line"]
+    # not the paper's world: the headline leaves out the re-enacted Sec. 6 experiments
+    assert seven["out"]["paper_world"] is False and s["paper_specific"] > 0
+    assert f"of {len(checks) - s['paper_specific']} printed formulas or claims" in s["line"]
+    assert f"Not counted: {s['paper_specific']} claims" in s["line"]
 
 
 def test_verify_finds_this_worlds_points(seven) -> None:

@@ -253,8 +253,11 @@ def check_eps_s_optimal(world: World, saddles) -> Verdict:
         verdict=outcome(
             ok and ok_noise,
             "true",
-            f"not reproduced: fastest at eps_s = "
-            f"{b_clean:g} ({t_clean:.2f} s; with noise {b_noise:g})",
+            "not reproduced: no run from the saddle converged at any eps_s tried"
+            if math.isinf(t_clean) and math.isinf(t_noise)
+            else f"not reproduced: fastest at eps_s = "
+            f"{b_clean:g} ({sec(None if math.isinf(t_clean) else t_clean)}; with noise "
+            f"{b_noise:g})",
         ),
         kind="none" if ok and ok_noise else "not reproduced",
         derivation_ok=True,

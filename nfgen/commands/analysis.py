@@ -85,7 +85,7 @@ def run_verify(args: argparse.Namespace) -> int:
     from nfgen.analysis.verdict import summary
     from nfgen.analysis.verify import run_all
     from nfgen.commands.output import progress_bar
-    from nfgen.commands.verify_table import verify_text
+    from nfgen.commands.verify_table import summary_line, verify_text
 
     world = load_world(args.world, args.name)
     from nfgen.world.shapes import require_circles
@@ -111,7 +111,12 @@ def run_verify(args: argparse.Namespace) -> int:
         from nfgen.experiments.claim_plots import plot_verdicts
 
         payload["plots"] = [str(p) for p in plot_verdicts(verdicts, Path(args.plot))]
-    text = "" if args.json else verify_text(world.name, verdicts)
+    from nfgen.experiments.summary import is_paper_world
+
+    paper_world = is_paper_world(world)
+    payload["paper_world"] = paper_world
+    payload["summary"]["line"] = summary_line(verdicts, paper_world)  # the text's headline
+    text = "" if args.json else verify_text(world.name, verdicts, paper_world)
     if failed:
         err = CheckFailed(
             "nfgen verify",

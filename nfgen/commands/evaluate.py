@@ -11,6 +11,11 @@ from nfgen.errors import UsageError
 BACKENDS = ("sympy", "c", "c-float", "casadi")
 
 
+#: Most digits --dps takes (paper world, this machine: 1000 digits 0.7 s, 10000 2.2 s;
+#: 100000 ran over a minute without output).
+MAX_DPS = 10_000
+
+
 def _digits(ref, dps: int) -> dict:
     import mpmath
 
@@ -136,7 +141,9 @@ def setup(p: argparse.ArgumentParser):
         help="sympy: high-precision reference (default); c, c-float: generated C "
         "compiled on the fly; casadi: generated CasADi function",
     )
-    p.add_argument("--dps", type=int, default=50, help="decimal digits of the reference (>= 30)")
+    p.add_argument(
+        "--dps", type=int, default=50, help=f"decimal digits of the reference (30 to {MAX_DPS})"
+    )
     p.add_argument("--name", help="world name (C prefix); default from the file name")
     return run
 
@@ -144,9 +151,11 @@ def setup(p: argparse.ArgumentParser):
 def run(args: argparse.Namespace) -> int:
     world = load_world(args.world, args.name)
     pose = parse_numbers(args.pose, 3, "--pose", "X,Y,THETA, e.g. --pose -2,-0.48,1.5")
-    if args.dps < 30:
+    if not 30 <= args.dps <= MAX_DPS:
         raise UsageError(
-            "--dps", f"{args.dps} digits is too few for a reference", "use --dps 30 or more"
+            "--dps",
+            f"{args.dps} digits is {'too few for a reference' if args.dps < 30 else 'too many'}",
+            f"use --dps from 30 to {MAX_DPS}",
         )
     result = {"pose": list(pose), "backend": args.backend, "world": world.name}
     result |= evaluate_backend(world, pose, args.backend, args.dps)

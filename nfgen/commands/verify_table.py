@@ -55,7 +55,20 @@ def in_equation_order(verdicts: Sequence[Any]) -> list[Any]:
     return sorted(verdicts, key=reading_key)
 
 
-def summary_line(verdicts: Sequence[Any]) -> str:
+def summary_line(verdicts: Sequence[Any], paper_world: bool = True) -> str:
+    """The headline; in another world than the paper's, the count leaves out the rows
+    about the paper's own experiments (Sec. 6), which that world can only re-enact."""
+    if not paper_world:
+        own = [v for v in verdicts if getattr(v, "paper_specific", False)]
+        rest = [v for v in verdicts if not getattr(v, "paper_specific", False)]
+        misses = sum(not v.holds for v in own)
+        claims = f"{len(own)} claim{'s' if len(own) != 1 else ''}"
+        verb = "does" if misses == 1 else "do"
+        return (
+            summary_line(rest)
+            + f" (Not counted: {claims} about the paper's own experiments, re-enacted in "
+            f"this world: {misses} {verb} not hold here.)"
+        )
     wrong = [v for v in verdicts if not v.holds]
     broken = sum(1 for v in verdicts if not v.derivation_ok)
     kinds: dict[str, int] = {}
@@ -92,7 +105,7 @@ def _verdict_cell(v: Any) -> Text:
     return cell
 
 
-def verify_text(world_name: str, verdicts: Sequence[Any]) -> str:
+def verify_text(world_name: str, verdicts: Sequence[Any], paper_world: bool = True) -> str:
     rows = in_equation_order(verdicts)
     kinds: dict[str, str] = {}  # error kind -> footnote mark
     t = table(
@@ -125,4 +138,4 @@ def verify_text(world_name: str, verdicts: Sequence[Any]) -> str:
         notes.append("error: " + "; ".join(f"{m} {k}" for k, m in kinds.items()))
     if paper_rows:
         notes.append(f"{PAPER_MARK} about the paper's own world and experiments (Sec. 6)")
-    return render(Text(summary_line(rows), style="bold"), t, *(Text(n) for n in notes))
+    return render(Text(summary_line(rows, paper_world), style="bold"), t, *(Text(n) for n in notes))
