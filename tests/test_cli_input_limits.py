@@ -1,7 +1,8 @@
-"""Command-line values a user can mistype that once gave a traceback or a silent wrap:
-a heading of 1e300 rad (OverflowError in the reference's digit estimate; the float build
-overflows (theta - theta_goal)^2), --dps 100000 (minutes without output) and a negative --seed (numpy's ValueError in sweep;
-simulate wrapped it to 2^64 - 1). Each must give exit 2 and one line naming the flag."""
+"""Command-line values a user can mistype that once gave a traceback, a silent wrap or a
+long silence: a heading of 1e300 rad (OverflowError in the reference's digit estimate;
+the float build overflows (theta - theta_goal)^2), --dps 100000 (minutes without output)
+and a negative --seed (numpy's ValueError in sweep; simulate wrapped it to 2^64 - 1).
+Each must give exit 2 and one line naming the flag."""
 
 from __future__ import annotations
 
