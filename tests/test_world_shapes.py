@@ -66,7 +66,16 @@ BAD = [
     (
         "key of another shape",
         ("half_axes = [0.6, 0.3]", "radius = 0.6"),
-        ["#2 of 4: radius", "no key radius for shape 'ellipse'", "belongs to shape 'circle'"],
+        ["#2 of 4: radius", "no key radius for shape 'ellipse'", "is a key of shape 'circle'"],
+    ),
+    (
+        "a key of two other shapes",
+        (
+            'shape = "ellipse"\ncenter = [1.5, -1.2]\nhalf_axes = [0.6, 0.3]\nangle = 0.5\n'
+            "margin = 0.1",
+            'shape = "circle"\ncenter = [1.5, -1.2]\nradius = 0.3\nangle = 0.5\nmargin = 0.1',
+        ),
+        ["#2 of 4: angle", "is a key of shapes 'ellipse', 'box'"],
     ),
     (
         "misspelt key",
@@ -136,6 +145,13 @@ def test_bad_shape_keys_name_place_and_fix(label: str, edit, words: list[str]) -
     for w in words:
         assert w in msg, f"{label}: {w!r} not in {msg!r}"
     assert "; fix: " in msg
+
+
+def test_the_obstacles_half_axes_in_a_box_room_suggests_half_size() -> None:
+    with pytest.raises(WorldError) as exc:
+        parse(MIXED_BOX.replace("half_size = [3.0, 2.0]", "half_axes = [3.0, 2.0]", 1))
+    assert "[workspace].half_axes" in exc.value.message
+    assert "did you mean half_size?" in exc.value.message
 
 
 def _finite_difference(f, x: float, y: float, h: float = 1e-6) -> tuple[float, float]:

@@ -99,6 +99,11 @@ def _show_key(key: str) -> str:
     return f'"{escaped}{more}"'
 
 
+#: Keys of one table that users write where the other is meant: the box workspace's
+#: half_size and an obstacle's half_axes.
+_ALIASES = {"workspace": {"half_axes": "half_size"}, "obstacle": {"half_size": "half_axes"}}
+
+
 def _did_you_mean(word: str, choices: object, form: str = "{}") -> str:
     close = difflib.get_close_matches(word.lower(), list(choices), n=1, cutoff=0.75)
     return f"did you mean {form.format(close[0])}? otherwise " if close else ""
@@ -168,11 +173,20 @@ def _values(
         if key not in schema:
             shown = _show_key(key)
             others = [s for s, keys in _SHAPES.get(name, {}).items() if key in keys]
-            hint = f"{key} belongs to shape {others[0]!r}; " if others and shape else ""
+            hint = ""
+            if others and shape:
+                kinds = ", ".join(repr(s) for s in others)
+                hint = f"{key} is a key of shape{'s' if len(others) > 1 else ''} {kinds}; "
+            alias = _ALIASES.get(name, {}).get(key)
+            mean = (
+                f"did you mean {alias}? otherwise "
+                if alias in schema
+                else _did_you_mean(key, schema)
+            )
             raise WorldError(
                 f"{prefix}.{shown}" if not where else f"{prefix}: {shown}",
                 "unknown key" if not hint else f"no key {shown} for shape {shape!r}",
-                f"{hint}{_did_you_mean(key, schema)}remove it; {takes}",
+                f"{hint}{mean}remove it; {takes}",
             )
     optional = _OPTIONAL_KEYS.get(name, set())
     out: dict = {}
