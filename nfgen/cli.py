@@ -42,6 +42,8 @@ def add_world_argument(p: argparse.ArgumentParser) -> None:
 
 def load_world(path: str | None, name: str | None = None) -> World:
     """Read and validate a world file; None gives the bundled paper world."""
+    if name is not None and not name:
+        check_name(name)  # --name "": refused with the rule, not silently ignored
     if path is None:
         world = default_world()
         if name:

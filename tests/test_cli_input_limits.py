@@ -42,3 +42,24 @@ def test_heading_limit_is_the_coordinate_limit() -> None:
     assert free_space_violation(world, (-2.0, -0.48, 1.0e4)) is None
     assert "heading" in free_space_violation(world, (-2.0, -0.48, -1.0001e4))
     assert free_space_violation(world, (-2.0, -0.48)) is None  # positions only
+
+
+def test_empty_name_is_refused() -> None:
+    proc = run_cli("eval", "--pose", "0,0,0", "--name", "")
+    assert proc.returncode == 2 and "error: --name: world name ''" in proc.stderr
+
+
+def test_check_of_a_directory_that_does_not_exist_says_so(tmp_path) -> None:
+    proc = run_cli("generate", "--check", "--out", str(tmp_path / "none"), "--no-casadi")
+    assert proc.returncode == 1 and "does not exist: nothing has been generated there" in (
+        proc.stderr
+    )
+    assert not (tmp_path / "none").exists()
+
+
+def test_experiment_numbers_as_a_range() -> None:
+    import json
+
+    proc = run_cli("experiment", "1..2", "--json")
+    assert proc.returncode == 0, proc.stderr
+    assert list(json.loads(proc.stdout)["experiments"]) == ["1", "2"]

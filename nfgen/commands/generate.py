@@ -125,7 +125,12 @@ def run(args: argparse.Namespace) -> int:
             fix = f"run: {cmd}{flags}"
             if c_only:
                 fix = f"it was written with --no-casadi; check it with: {cmd} --check{flags}"
-            err = CheckFailed(str(out), f"{len(problems)} generated file(s) are stale", fix)
+            what = (
+                "does not exist: nothing has been generated there"
+                if not out.exists()
+                else f"{len(problems)} generated file(s) are stale"
+            )
+            err = CheckFailed(str(out), what, fix)
             return emit_failed(args, payload, "\n".join(problems), err)
         emit(args, payload, f"{out}: up to date ({len(files)} files)")
         return 0

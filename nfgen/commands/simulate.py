@@ -244,6 +244,16 @@ def _with_unit(value, key: str) -> str:
     return _fmt(value) + (f" {unit}" if unit and value is not None else "")
 
 
+def _expand_range(token: str) -> list[str]:
+    """ "2..4" -> ["2", "3", "4"]; any other token unchanged."""
+    import re
+
+    m = re.fullmatch(r"(\d+)\.\.(\d+)", token)
+    if not m or int(m.group(1)) > int(m.group(2)):
+        return [token]
+    return [str(n) for n in range(int(m.group(1)), int(m.group(2)) + 1)]
+
+
 def run_experiment_cmd(args: argparse.Namespace) -> int:
     from nfgen.commands.output import progress_bar
     from nfgen.experiments.experiments import EXPERIMENTS, experiment_start, run_experiment
@@ -252,6 +262,7 @@ def run_experiment_cmd(args: argparse.Namespace) -> int:
     # The world file may come before or after the numbers ("nfgen experiment 1 2" parses
     # "1" as the world, "nfgen experiment 1 my.toml" puts the file among the numbers).
     tokens = ([] if args.world is None else [args.world]) + list(args.numbers)
+    tokens = [n for t in tokens for n in _expand_range(t)]  # "1..5", as the README writes it
     files = [t for t in tokens if not t.isdigit()]
     if len(files) > 1:
         raise UsageError(
