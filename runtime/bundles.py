@@ -89,17 +89,27 @@ def load_bundle(directory: Path, world: World) -> Bundle:
         if name.endswith((".c", ".h")):
             texts[name] = data.decode()
     mw = manifest.get("world", {})
+    same_file = mw.get("sha256") == world.source_sha256
     for key, want in (
         ("name", world.name),
         ("sha256", world.source_sha256),
         ("n_obstacles", world.n_obstacles),
     ):
+        # The same file under another name: it was generated with --name (the C prefix).
+        renamed = key == "name" and same_file and isinstance(mw.get(key), str)
         _expect(
             mw.get(key) == want,
             directory / "manifest.json",
             f"world.{key} is {mw.get(key)!r}, but the world has {want!r}: the bundle was "
-            "generated from another world",
-            f"regenerate it from this world: nfgen generate WORLD --out {directory}",
+            + (
+                "generated from this file under another name"
+                if renamed
+                else "generated from another world"
+            ),
+            f"give --name {mw.get(key)} as when it was generated, or regenerate it: "
+            f"nfgen generate WORLD --out {directory}"
+            if renamed
+            else f"regenerate it from this world: nfgen generate WORLD --out {directory}",
         )
     params = manifest.get("params", {})
     _expect(

@@ -104,6 +104,17 @@ def test_a_bundle_of_another_world_is_refused(seven, tmp_path) -> None:
         load_bundle(REPO / "generated" / "paper", _world(path))
 
 
+def test_a_bundle_of_the_same_file_under_another_name_says_to_give_the_name(seven) -> None:
+    """Generated with --name: the fix is the same --name, not a regeneration."""
+    import dataclasses
+
+    path, bundle = seven
+    world = dataclasses.replace(_world(path), name="other")
+    with pytest.raises(BundleError, match="this file under another name") as err:
+        load_bundle(bundle, world)
+    assert "give --name seven" in err.value.fix
+
+
 def test_a_bundle_missing_a_file_is_refused(seven, tmp_path) -> None:
     path, bundle = seven
     broken = tmp_path / "broken"

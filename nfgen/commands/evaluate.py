@@ -76,8 +76,13 @@ def evaluate_backend(world, pose: tuple[float, float, float], backend: str, dps:
             raise UsageError(
                 "--pose",
                 f"pose {list(pose)}: {backend} returned {name} ({doc})",
-                "the world is beyond this precision's range (docs/numerics.md, float domain):"
-                " use --backend c, raise kappa or scale beta"
+                (
+                    "the world is beyond this precision's range (docs/numerics.md, float "
+                    "domain): use --backend c, raise kappa or scale beta"
+                    if backend == "c-float"
+                    else "the world or pose is beyond double's range (docs/numerics.md): "
+                    "compare with --backend sympy"
+                )
                 if name == "ERR_NONFINITE"
                 else "choose a pose in the free space",
             )
