@@ -17,7 +17,14 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from nfgen.errors import EXIT_OK, ArgumentError, NfgenError, UsageError, WorldError
+from nfgen.errors import (
+    EXIT_CHECK_FAILED,
+    EXIT_OK,
+    ArgumentError,
+    NfgenError,
+    UsageError,
+    WorldError,
+)
 from nfgen.world import (
     MAX_WORLD_BYTES,
     World,
@@ -188,8 +195,13 @@ def emit_failed(args: argparse.Namespace, payload: dict, text: str, err: NfgenEr
         print(json.dumps(payload | {"error": err.as_json()}, indent=2, allow_nan=False))
     elif text:
         print(text)
-    print(f"nfgen {args.command}: error: {err.message}", file=sys.stderr)
+    print(f"nfgen {args.command}: {_label(err)}: {err.message}", file=sys.stderr)
     return err.exit_code
+
+
+def _label(err: NfgenError) -> str:
+    """How stderr names a failure: exit 1 a check that failed, exit 2 bad input."""
+    return "check failed" if err.exit_code == EXIT_CHECK_FAILED else "error"
 
 
 # -- main --------------------------------------------------------------------------------
@@ -271,7 +283,7 @@ def _run(parser: argparse.ArgumentParser, argv: list[str]) -> int:
             err = as_usage_error(err, getattr(args, "flags", frozenset()))
         if getattr(args, "json", False):
             print(json.dumps({"error": err.as_json()}, indent=2))
-        print(f"nfgen {args.command}: error: {err.message}", file=sys.stderr)
+        print(f"nfgen {args.command}: {_label(err)}: {err.message}", file=sys.stderr)
         return err.exit_code
     except KeyboardInterrupt:
         print(f"nfgen {args.command}: interrupted", file=sys.stderr)

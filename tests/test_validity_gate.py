@@ -101,7 +101,7 @@ def test_generate_refuses_and_leaves_the_output_untouched(k1_file, tmp_path) -> 
     assert proc.returncode == 1, proc.stderr
     assert snapshot(out) == before and sorted(p.name for p in tmp_path.iterdir()) == ["out"]
     lines = proc.stderr.splitlines()
-    assert len(lines) == 1 and lines[0].startswith("nfgen generate: error: ")
+    assert len(lines) == 1 and lines[0].startswith("nfgen generate: check failed: ")
     assert "4 spurious minima" in lines[0] and "nfgen tune-kappa" in lines[0]
     assert "--allow-invalid" in lines[0]
     fresh = tmp_path / "fresh"
@@ -135,7 +135,7 @@ def test_commands_using_v_refuse_an_invalid_world(k1_file, args) -> None:
     proc = run_cli(command, str(k1_file), *rest)
     assert proc.returncode == 1, proc.stderr[-2000:]
     assert proc.stdout == ""
-    assert f"nfgen {command}: error: " in proc.stderr and "spurious minima" in proc.stderr
+    assert f"nfgen {command}: check failed: " in proc.stderr and "spurious minima" in proc.stderr
 
 
 def test_checked_in_manifest_records_a_certified_paper_world() -> None:

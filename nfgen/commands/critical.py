@@ -10,8 +10,8 @@ import time
 
 from nfgen.analysis.critical import CriticalAnalysis, analyse_critical_points
 from nfgen.analysis.validity import Verdict, remember, verdict_of
-from nfgen.cli import add_world_argument, emit, load_world
-from nfgen.errors import EXIT_CHECK_FAILED, EXIT_OK, UsageError
+from nfgen.cli import add_world_argument, emit, emit_failed, load_world
+from nfgen.errors import EXIT_OK, UsageError
 from nfgen.world import World
 
 
@@ -44,13 +44,14 @@ def run(args: argparse.Namespace) -> int:
     if args.eps_s is None:
         remember(world, verdict)
     payload = result.as_json() | {"valid": verdict.certified, "validity": verdict.as_json()}
-    emit(args, payload, render_text(result, verdict, world))
+    text = render_text(result, verdict, world)
+    if not verdict.certified:  # with --json the error is in the one document
+        for w in warnings(result):
+            print(f"nfgen critical-points: warning: {w}", file=sys.stderr)
+        return emit_failed(args, payload, text, verdict.error(world))
+    emit(args, payload, text)
     for w in warnings(result):
         print(f"nfgen critical-points: warning: {w}", file=sys.stderr)
-    if not verdict.certified:
-        err = verdict.error(world)
-        print(f"nfgen critical-points: check failed: {err.message}", file=sys.stderr)
-        return EXIT_CHECK_FAILED
     return EXIT_OK
 
 

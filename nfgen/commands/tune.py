@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 from nfgen.analysis.tune import MARGIN, TOLERANCE, Tuning, tune_kappa, world_text_with_kappa
-from nfgen.cli import add_world_argument, emit, load_world, read_world_file
-from nfgen.errors import EXIT_CHECK_FAILED, EXIT_OK, UsageError
+from nfgen.cli import add_world_argument, emit, emit_failed, load_world, read_world_file
+from nfgen.errors import EXIT_OK, CheckFailed, UsageError
 from nfgen.world import default_world_bytes
 
 
@@ -57,16 +56,16 @@ def run(args: argparse.Namespace) -> int:
         write_file_atomically(target, world_text_with_kappa(data, world.source, result.recommended))
         payload["written"] = {"path": str(target), "kappa": result.recommended}
     text = render_text(result, world.name, payload.get("written"), payload["beta_scale_hint"])
-    emit(args, payload, text)
     if not result.certified:
         tried = sorted(t["kappa"] for t in result.tried)
-        print(
-            f"nfgen tune-kappa: check failed: none of the {len(tried)} kappa values tried "
-            f"({tried[0]:g} .. {tried[-1]:g}) makes V a certified navigation function (see "
-            "nfgen critical-points at one of them); nothing written",
-            file=sys.stderr,
+        err = CheckFailed(
+            world.source,
+            f"none of the {len(tried)} kappa values tried ({tried[0]:g} .. {tried[-1]:g}) "
+            "makes V a certified navigation function; nothing written",
+            "see nfgen critical-points at one of them (docs/validity.md)",
         )
-        return EXIT_CHECK_FAILED
+        return emit_failed(args, payload, text, err)
+    emit(args, payload, text)
     return EXIT_OK
 
 
