@@ -207,12 +207,31 @@ def _label(err: NfgenError) -> str:
 # -- main --------------------------------------------------------------------------------
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse's parser; with --json among the arguments a usage error is also printed
+    as the JSON error document on stdout, as every other error is (scripts read stdout)."""
+
+    json_output = False
+
+    def error(self, message: str):  # type: ignore[override]
+        if self.json_output:
+            doc = {
+                "place": "arguments",
+                "problem": message,
+                "fix": f"see {self.prog} --help",
+                "exit_code": 2,
+            }
+            print(json.dumps({"error": doc}, indent=2))
+        super().error(message)
+
+
 def build_parser(argv: Sequence[str] = ()) -> argparse.ArgumentParser:
     """The parser; only the command named in ``argv`` is set up (its module imported):
     the others appear in ``nfgen --help`` from the table's help lines alone."""
     from nfgen.commands import COMMANDS
 
-    parser = argparse.ArgumentParser(
+    _Parser.json_output = "--json" in argv
+    parser = _Parser(
         prog="nfgen",
         description="Navigation-function control of differential-drive robots: derive, verify, "
         "generate C and CasADi, simulate.",

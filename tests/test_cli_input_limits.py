@@ -63,3 +63,19 @@ def test_experiment_numbers_as_a_range() -> None:
     proc = run_cli("experiment", "1..2", "--json")
     assert proc.returncode == 0, proc.stderr
     assert list(json.loads(proc.stdout)["experiments"]) == ["1", "2"]
+
+
+def test_usage_errors_under_json_are_a_json_document() -> None:
+    import json
+
+    for argv, words in (
+        (("eval", "--json"), "required: --pose"),
+        (("eval", "--pose", "1,0.5,0", "--bogus", "--json"), "unrecognized arguments: --bogus"),
+    ):
+        proc = run_cli(*argv)
+        assert proc.returncode == 2
+        doc = json.loads(proc.stdout)["error"]
+        assert words in doc["problem"] and doc["exit_code"] == 2 and "--help" in doc["fix"]
+        assert "Traceback" not in proc.stderr
+    proc = run_cli("eval")  # without --json: argparse's text only
+    assert proc.returncode == 2 and proc.stdout == ""
