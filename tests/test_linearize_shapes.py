@@ -48,3 +48,21 @@ def test_cli_linearize_runs_on_the_bundled_room():
     assert doc["finite_difference_error"] < 1e-8
     assert doc["equilibrium_residual"] == 0.0
     assert "Traceback" not in res.stderr
+
+
+def test_time_constants_follow_the_eigenvalues() -> None:
+    """One time constant per printed eigenvalue, in its order (-1/Re, '-' for Re ~ 0):
+    a new user saw 'eig -451, -0.36, ~0; tau 0.0022, -, 2.77' at a saddle of their world."""
+    from nfgen.analysis.critical import find_critical_points
+    from nfgen.world import default_world
+
+    world = default_world()
+    saddle = next(c.q for c in find_critical_points(world) if c.kind == "saddle")
+    for q0 in (world.goal, (float(saddle[0]), float(saddle[1]), float(world.goal[2]))):
+        res = linearize(world, q0, fd_step=0.0)
+        assert len(res.time_constants) == len(res.eigenvalues) == 3
+        for z, tau in zip(res.eigenvalues, res.time_constants, strict=True):
+            if z.real < -1e-12:
+                assert tau == pytest.approx(-1.0 / z.real, rel=1e-12)
+            else:
+                assert tau is None

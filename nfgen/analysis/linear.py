@@ -178,7 +178,8 @@ def linearize(
     sys = ct.ss(amat, np.zeros((3, 1)), np.eye(3), np.zeros((3, 1)))
     with np.errstate(divide="ignore", invalid="ignore"):
         wn, zeta, poles = ct.damp(sys, doprint=False)
-    taus = [None if p.real >= -1e-12 else float(-1.0 / p.real) for p in poles]
+    # one per eigenvalue, in the eigenvalues' order (ct.damp orders its poles otherwise)
+    taus = [None if z.real >= -1e-12 else float(-1.0 / z.real) for z in eig]
     return LinearResult(
         algorithm=algorithm,
         q0=q0,
