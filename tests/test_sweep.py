@@ -211,3 +211,14 @@ def test_cli_bad_input_exits_2(args: tuple[str, ...], message: str) -> None:
 def test_cli_needs_grid_or_random() -> None:
     proc = run_cli("sweep", "--grid", "4,4", "--random", "5")
     assert proc.returncode == 2 and "not allowed with" in proc.stderr
+
+
+def test_default_workers_run_a_small_sweep_in_this_process(paper_world: World) -> None:
+    """A sweep of at most SERIAL_STEPS control steps does not start a process pool by
+    default (spawning workers cost more than the runs); an explicit count is kept."""
+    from nfgen.experiments.sweep import SERIAL_STEPS
+
+    starts = random_starts(paper_world, 4, seed=5)
+    assert 4 * round(SHORT.duration * SHORT.rate) <= SERIAL_STEPS
+    assert run_sweep(paper_world, starts, SHORT).workers == 1
+    assert run_sweep(paper_world, starts, SHORT, workers=2).workers == 2

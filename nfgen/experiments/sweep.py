@@ -35,6 +35,11 @@ if TYPE_CHECKING:
     from distributed import Client
 
 _CHUNK_STEPS = 250_000  # at most this many control steps in one chunk (~0.5 s of work)
+#: At most this many control steps in all (starts x duration x rate), a sweep with the
+#: default workers runs in this process: a spawned worker imports nfgen for ~0.5-1 s, and
+#: one process simulates ~1e6 steps/s (paper world, 2 cores: 100 random starts x 4000
+#: steps took 0.36 s with --workers 1, 0.55 s with 2).
+SERIAL_STEPS = 1_000_000
 TOL = 0.01  # the convergence tolerance of SimResult.summary()["t_converge"]
 
 
@@ -237,8 +242,9 @@ def run_sweep(
     options : SimOptions, optional
         Options of every run (the same for all poses); default ``SimOptions()``.
     workers : int, optional
-        Size of the local process pool; default ``os.cpu_count()``. With 1 the poses run
-        in this process. Not used with ``client``.
+        Size of the local process pool; default ``os.cpu_count()``, or 1 for a sweep of at
+        most :data:`SERIAL_STEPS` control steps in all. With 1 the poses run in this
+        process. Not used with ``client``.
     client : distributed.Client, optional
         A Dask client: the chunks run on its cluster instead of a local pool. The workers
         need ``nfgen`` installed (and a C compiler, or the compiled library in their
@@ -276,6 +282,8 @@ def run_sweep(
         backend = "dask"
     else:
         n_workers = (os.cpu_count() or 1) if workers is None else int(workers)
+        if workers is None and len(poses) * steps <= SERIAL_STEPS:
+            n_workers = 1  # starting worker processes would cost more than the runs
         if n_workers < 1:
             raise ArgumentError("workers", f"{workers} is not a positive number", "give 1 or more")
         outcomes, n_workers, wall = _run_local(
