@@ -33,7 +33,8 @@ def setup_sweep(p: argparse.ArgumentParser):
         "--workers",
         type=int,
         metavar="K",
-        help="local worker processes (default: os.cpu_count(), or 1 for a sweep of at most 1e6 control steps; 1 runs in this process)",
+        help="local worker processes (default: os.cpu_count(), or 1 for a sweep of at most "
+        "1e6 control steps; 1 runs in this process)",
     )
     p.add_argument(
         "--scheduler",
