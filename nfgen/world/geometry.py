@@ -214,9 +214,9 @@ def clearance_violation(world: World, pose: Sequence[float]) -> str | None:
 
 
 def _certainly_clear(world: World, x, y):
-    """Where every boundary is certainly at least the clearance tolerance away: circles
-    exactly, other shapes by one interval test on the square of that half-width
-    (:func:`shapecheck.farther_than`: it holds the disc, so no boundary is within)."""
+    """Where (x, y) is certainly in the free space with every boundary at least the
+    clearance tolerance away: circles exactly, other shapes by one interval test on the
+    square of that half-width (:func:`shapecheck.free_beyond`: it holds the disc)."""
     import numpy as np
 
     x, y = np.atleast_1d(np.asarray(x, dtype=float)), np.atleast_1d(np.asarray(y, dtype=float))
@@ -225,9 +225,9 @@ def _certainly_clear(world: World, x, y):
     if isinstance(ws, Workspace):
         ok = ws.radius - np.hypot(x - ws.center[0], y - ws.center[1]) >= tol
     else:
-        from nfgen.world.shapecheck import farther_than
+        from nfgen.world.shapecheck import free_beyond
 
-        ok = farther_than(ws, x, y, tol)
+        ok = free_beyond(ws, x, y, tol)
     for o in world.obstacles:
         if isinstance(o, Obstacle):
             ok &= np.hypot(x - o.center[0], y - o.center[1]) - o.rho >= tol
@@ -235,15 +235,18 @@ def _certainly_clear(world: World, x, y):
         c, r = _shapes().bounding_circle(o)
         near = ok & (np.hypot(x - c[0], y - c[1]) - r < tol)
         if near.any():
-            from nfgen.world.shapecheck import farther_than
+            from nfgen.world.shapecheck import free_beyond
 
-            ok[near] = farther_than(o, x[near], y[near], tol)
+            ok[near] = free_beyond(o, x[near], y[near], tol)
     return ok
 
 
 def clear_of_boundaries(world: World, x, y):
     """A boolean array: where :func:`clearance_violation` finds nothing, for many points
     at once (the start poses of a sweep), with one vectorised test for most of them."""
+    import numpy as np
+
+    x, y = np.atleast_1d(np.asarray(x, dtype=float)), np.atleast_1d(np.asarray(y, dtype=float))
     ok = _certainly_clear(world, x, y)
     for i in (~ok).nonzero()[0]:  # near a boundary, or the enclosure too wide: decide
         ok[i] = clearance_violation(world, (float(x[i]), float(y[i]))) is None

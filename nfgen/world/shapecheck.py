@@ -307,14 +307,15 @@ def distance_bound(shape: Shape | WorkspaceShape, x: float, y: float) -> float:
     return float(distance_bounds(shape, np.array([x]), np.array([y]))[0])
 
 
-def farther_than(
+def free_beyond(
     shape: Shape | WorkspaceShape, x: np.ndarray, y: np.ndarray, h: float
 ) -> np.ndarray:
-    """Where the boundary of ``shape`` is certainly farther than ``h`` from (x, y): the
-    interval enclosure of its function on the square of half-width h excludes zero (one
-    evaluation per point; False does not prove the boundary near)."""
+    """Where the square of half-width ``h`` around (x, y) lies certainly on the free side
+    of the boundary of ``shape`` (outside an obstacle, inside the workspace: the interval
+    enclosure of its function there is > 0), so that the boundary is farther than h. One
+    evaluation per point; False does not prove the boundary near."""
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
-    return np.asarray(_fn(shape)(Interval(x - h, x + h), Interval(y - h, y + h)).excludes_zero())
+    return np.asarray(_fn(shape)(Interval(x - h, x + h), Interval(y - h, y + h)).lo > 0.0)
 
 
 def distance_bounds(shape: Shape | WorkspaceShape, x: np.ndarray, y: np.ndarray) -> np.ndarray:
