@@ -77,3 +77,13 @@ def test_sweep_json_says_what_min_clearance_is(tmp_path: Path) -> None:
     out = json.loads(proc.stdout)
     assert out["n"] == 8 and out["min_clearance_kind"] == "exact"
     assert out["min_clearance"] == min(p["min_clearance"] for p in out["poses"]) > 0
+
+
+def test_points_inside_shapes_or_outside_the_room_are_never_clear() -> None:
+    from shape_worlds import mixed_box_world
+
+    world = mixed_box_world()
+    pts = [o.center for o in world.obstacles] + [(10.0, 0.0), (0.1, 50.0)]
+    xy = np.array(pts, dtype=float)
+    assert not clear_of_boundaries(world, xy[:, 0], xy[:, 1]).any()
+    assert all(clearance_violation(world, (*q, 0.0)) for q in pts)
