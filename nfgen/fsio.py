@@ -12,6 +12,7 @@ import contextlib
 import ctypes
 import ctypes.util
 import errno
+import json
 import os
 import re
 import secrets
@@ -194,8 +195,41 @@ def remove_stale_siblings(target: Path, before: float) -> list[Path]:
     return removed
 
 
+def check_replaceable(path: Path, place: str | None = None) -> None:
+    """Refuse to replace a directory that holds anything nfgen did not write there: a
+    directory that exists and is not empty must hold a ``manifest.json`` that lists every
+    other entry (a previous generation). :func:`replace_directory` swaps the whole tree,
+    so a user's files in it (``--out .``) would be lost."""
+    p = Path(path)
+    if not p.is_dir():
+        return
+    entries = sorted(os.listdir(p))
+    if not entries:
+        return
+    listed: set[str] = set()
+    try:
+        manifest = json.loads((p / "manifest.json").read_text())
+        listed = {str(k) for k in manifest.get("files", {})} | {"manifest.json"}
+    except (OSError, ValueError, AttributeError):
+        pass
+    foreign = [e for e in entries if e not in listed]
+    if foreign:
+        shown = ", ".join(foreign[:3]) + (
+            f" and {len(foreign) - 3} more" if len(foreign) > 3 else ""
+        )
+        raise OutputPathError(
+            place or str(p),
+            f"{p} holds files nfgen did not write ({shown}); generating replaces the whole "
+            "directory",
+            "give a new or empty directory, or one nfgen generated before",
+        )
+
+
 def replace_directory(target: Path, files: Mapping[str, bytes | str]) -> None:
     """Make ``target`` contain exactly ``files`` (name -> content), all or nothing.
+
+    Refused (:class:`OutputPathError`, before anything is written): a ``target`` that
+    :func:`check_output_directory` or :func:`check_replaceable` refuses.
 
     The new tree is written in full to a temporary sibling, then swapped with the old
     one; a reader sees either the old tree or the new one, never a mix. If the process
@@ -204,7 +238,8 @@ def replace_directory(target: Path, files: Mapping[str, bytes | str]) -> None:
     KeyboardInterrupt (the CLI turns SIGTERM into one) the sibling is removed.
     """
     started = time.time()
-    target = Path(target).absolute()
+    target = check_output_directory(Path(target)).absolute()
+    check_replaceable(target)
     target.parent.mkdir(parents=True, exist_ok=True)
     for name in files:
         if not name or "/" in name or name.startswith("."):

@@ -277,8 +277,14 @@ def _tree(path: Path, files: dict[str, bytes]) -> None:
         (path / name).write_bytes(data)
 
 
-OLD = {"x.c": b"old x", "y.h": b"old y", "z.json": b"old z"}
-NEW = {"x.c": b"new x", "y.h": b"new y", "z.json": b"new z"}
+# Trees as nfgen writes them (a manifest listing the other files): replace_directory
+# refuses to replace anything else (fsio.check_replaceable).
+OLD = {"x.c": b"old x", "y.h": b"old y", "manifest.json": b'{"files": {"x.c": "", "y.h": ""}}'}
+NEW = {
+    "x.c": b"new x",
+    "y.h": b"new y",
+    "manifest.json": b'{"files": {"x.c": "", "y.h": "", "n": 1}}',
+}
 
 
 @pytest.mark.parametrize("fail_at", range(1, 6))

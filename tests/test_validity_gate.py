@@ -94,8 +94,9 @@ def test_detection_regions_stay_inside_the_free_space_and_warn(k1_report) -> Non
 
 def test_generate_refuses_and_leaves_the_output_untouched(k1_file, tmp_path) -> None:
     out = tmp_path / "out"
-    out.mkdir()
-    (out / "previous.txt").write_text("a previous generation\n")
+    out.mkdir()  # a previous generation (a manifest listing the files)
+    (out / "nf_old.c").write_text("/* a previous generation */\n")
+    (out / "manifest.json").write_text('{"files": {"nf_old.c": ""}}')
     before = snapshot(out)
     proc = run_cli("generate", str(k1_file), "--out", str(out))
     assert proc.returncode == 1, proc.stderr

@@ -9,7 +9,7 @@ from pathlib import Path
 from nfgen.cli import add_world_argument, emit, emit_failed, load_world
 from nfgen.commands.gate import add_allow_invalid, require_valid
 from nfgen.errors import CheckFailed, UsageError
-from nfgen.fsio import check_output_directory, replace_directory
+from nfgen.fsio import check_output_directory, check_replaceable, replace_directory
 
 
 def _text(data: str | bytes) -> list[str] | None:
@@ -88,6 +88,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("generated") / world.name
     if not args.check:
         out = check_output_directory(out, "--out")
+        check_replaceable(out, "--out")
     from nfgen import blockcache
     from nfgen.derive.codegen.bundle import generate_files
 
