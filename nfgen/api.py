@@ -51,11 +51,67 @@ def load_world(path: str | PathLike | None = None, name: str | None = None) -> W
 
 
 def _world(world: World | None) -> World:
-    if world is None:
-        from nfgen.world import default_world
+    from nfgen.world import World, default_world
 
+    if world is None:
         return default_world()
+    if not isinstance(world, World):
+        from nfgen.errors import ArgumentError
+
+        raise ArgumentError(
+            "world",
+            f"expected a World or None, got {type(world).__name__}",
+            "read a world file with nfgen.load_world(path)",
+        )
     return world
+
+
+def _pose(value: object, name: str, world: World | None = None) -> tuple[float, float, float]:
+    """``value`` as three finite floats (ArgumentError naming ``name`` otherwise); with
+    ``world``, also in its free space and clear of its boundaries, as the CLI requires."""
+    import math
+
+    from nfgen.errors import ArgumentError
+
+    try:
+        q = tuple(float(v) for v in value)  # type: ignore[union-attr]
+    except (TypeError, ValueError):
+        q = ()
+    if isinstance(value, str) or len(q) != 3 or not all(math.isfinite(v) for v in q):
+        raise ArgumentError(
+            name, f"{value!r} is not three finite numbers"[:200], "give (x, y, theta)"
+        )
+    if world is not None:
+        from nfgen.world import clearance_violation, free_space_violation
+
+        why = free_space_violation(world, q) or clearance_violation(world, q)
+        if why:
+            raise ArgumentError(name, f"pose {list(q)} is {why}", "start in the free space")
+    return q  # type: ignore[return-value]
+
+
+def _options(options: dict[str, Any]):
+    """SimOptions from keyword arguments; an unknown name is an ArgumentError."""
+    import dataclasses
+
+    from nfgen.errors import ArgumentError
+    from nfgen.runtime.sim import SimOptions
+
+    known = [f.name for f in dataclasses.fields(SimOptions)]
+    unknown = sorted(set(options) - set(known))
+    if unknown:
+        raise ArgumentError(
+            unknown[0], "not an option of the simulation", f"use one of {', '.join(known)}"
+        )
+    return SimOptions(**options)
+
+
+def _precision(precision: str) -> str:
+    from nfgen.errors import ArgumentError
+
+    if precision not in ("double", "float"):
+        raise ArgumentError("precision", f"unknown precision {precision!r}", "use double or float")
+    return precision
 
 
 def derive_world(world: World | None = None) -> dict[str, Any]:
@@ -137,20 +193,23 @@ def evaluate(world: World | None, pose: Pose, backend: str = "sympy") -> dict[st
     Returns
     -------
     dict
-        ``"V"``, ``"grad"`` (3), ``"hessian"`` (3 x 3) as floats, and per backend more
-        (``"digits"`` for sympy; ``"grad_norm"``, ``"u_new"``, ``"u_ref"`` for C).
+        ``"V"``, ``"grad"`` (3), ``"hessian"`` (3 x 3), ``"grad_norm"``, ``"u_new"``,
+        ``"u_ref"`` (the controls [v, omega] of eqs. (7)-(10) and (31)) as floats from
+        every backend; sympy adds ``"dps"`` and ``"digits"`` (the same values as decimal
+        strings of that many digits).
 
     Raises
     ------
-    nfgen.errors.NfgenError
-        A pose outside the free space, or an unknown backend.
+    nfgen.errors.ArgumentError
+        ``pose`` not three finite numbers or outside the free space, an unknown backend,
+        ``world`` not a World.
     """
     from nfgen.commands.evaluate import BACKENDS, evaluate_backend
     from nfgen.errors import ArgumentError
 
     if backend not in BACKENDS:
         raise ArgumentError("backend", f"unknown backend {backend!r}", f"use one of {BACKENDS}")
-    return evaluate_backend(_world(world), tuple(float(v) for v in pose), backend)
+    return evaluate_backend(_world(world), _pose(pose, "pose"), backend)
 
 
 def critical_points(world: World | None = None, regions: bool = True) -> CriticalAnalysis:
@@ -204,10 +263,23 @@ def linearize(
     nfgen.errors.ArgumentError
         q0 is not an equilibrium.
     """
+    import math
+
     from nfgen.analysis.linear import linearize as _linearize
+    from nfgen.errors import ArgumentError
 
     w = _world(world)
-    q0 = w.goal if isinstance(at, str) and at == "goal" else tuple(float(v) for v in at)
+    if algorithm not in ("new", "reference"):
+        raise ArgumentError(
+            "algorithm", f"unknown algorithm {algorithm!r}", "use 'new' or 'reference'"
+        )
+    if not (isinstance(epsilon, int | float) and math.isfinite(epsilon) and epsilon > 0):
+        raise ArgumentError("epsilon", f"{epsilon!r} is not a positive number", "e.g. 1e-3")
+    if isinstance(at, str) and at != "goal":
+        raise ArgumentError(
+            "q0", f"{at!r} is neither 'goal' nor a pose", "give 'goal' or (x, y, theta)"
+        )
+    q0 = w.goal if isinstance(at, str) else _pose(at, "q0")
     return _linearize(w, q0, algorithm, epsilon)
 
 
@@ -241,10 +313,12 @@ def simulate(
         ``.log`` (arrays over time: ``t``, ``x``, ``y``, ``theta``, ``V``, ...) and
         ``.summary()`` (``converged``, ``t_converge`` [s], ``min_clearance`` [m], ...).
     """
-    from nfgen.runtime.sim import SimOptions, simulator
+    from nfgen.runtime.sim import simulator
 
-    sim = simulator(_world(world), precision, None if bundle is None else Path(bundle))
-    return sim.run(tuple(float(v) for v in start), SimOptions(**options))
+    w = _world(world)
+    q, opts = _pose(start, "start", w), _options(options)
+    sim = simulator(w, _precision(precision), None if bundle is None else Path(bundle))
+    return sim.run(q, opts)
 
 
 def sweep(
@@ -283,9 +357,9 @@ def sweep(
     from nfgen.errors import ArgumentError
     from nfgen.experiments.starts import grid_starts, random_starts
     from nfgen.experiments.sweep import run_sweep
-    from nfgen.runtime.sim import SimOptions
 
     w = _world(world)
+    opts = _options(options)
     given = [
         k for k, v in (("starts", starts), ("grid", grid), ("random", random)) if v is not None
     ]
@@ -294,10 +368,15 @@ def sweep(
             "starts, grid, random", f"{len(given)} of them given", "give exactly one"
         )
     if grid is not None:
-        starts = grid_starts(w, *grid)
+        g = tuple(grid) if isinstance(grid, Sequence) else ()
+        if len(g) not in (2, 3) or not all(isinstance(n, int) and n >= 1 for n in g):
+            raise ArgumentError(
+                "grid", f"{grid!r} is not (nx, ny) or (nx, ny, nth)", "e.g. (20, 20)"
+            )
+        starts = grid_starts(w, *g)
     elif random is not None:
         starts = random_starts(w, random, seed)
-    return run_sweep(w, starts, SimOptions(**options), workers=workers)
+    return run_sweep(w, starts, opts, workers=workers)
 
 
 __all__ = [

@@ -6,7 +6,7 @@ import argparse
 import sys
 
 from nfgen.cli import add_world_argument, emit, load_world, parse_numbers
-from nfgen.errors import UsageError
+from nfgen.errors import ArgumentError, UsageError
 
 BACKENDS = ("sympy", "c", "c-float", "casadi")
 
@@ -65,7 +65,9 @@ def evaluate_backend(world, pose: tuple[float, float, float], backend: str, dps:
     # The same message for every backend (the generated code says only ERR_OUTSIDE).
     why = free_space_violation(world, pose)
     if why:
-        raise UsageError("--pose", f"pose {list(pose)} is {why}", "choose a pose in the free space")
+        raise ArgumentError(
+            "pose", f"pose {list(pose)} is {why}", "choose a pose in the free space"
+        )
     if backend in ("c", "c-float"):
         from nfgen.runtime.bindings import NfLibrary
 
@@ -73,8 +75,8 @@ def evaluate_backend(world, pose: tuple[float, float, float], backend: str, dps:
         code, out = lib.evaluate(pose)
         if code != 0:
             name, _, doc = next(c for c in RETURN_CODES if c[1] == code)
-            raise UsageError(
-                "--pose",
+            raise ArgumentError(
+                "pose",
                 f"pose {list(pose)}: {backend} returned {name} ({doc})",
                 (
                     "the world is beyond this precision's range (docs/numerics.md, float "
