@@ -101,11 +101,11 @@ static inline double fz_log_cbeta_goal(const nf_params *p)
 
 #ifdef NF_SHAPE_FIELDS
 /* A shaped world's geometry as generated: goal position, workspace, circles and every
- * shape parameter equal to the defaults. params_check does not re-check that shapes are
- * disjoint from each other and from the circles, inside the room and away from the goal
- * (docs/numerics.md: the world validation certified the defaults by interval arithmetic),
- * so with any of these edited the world may be one where a pose lies on two boundaries
- * at once, and ERR_NONFINITE is a right answer there (docs/reliability.md, after F11). */
+ * shape parameter equal to the defaults (certified by the world validation's interval
+ * arithmetic, docs/numerics.md). Edited geometry passes params_check only with bounding
+ * discs apart and inside the room (since 22 Dec; before, it was not re-checked and a pose
+ * could lie on two boundaries at once, where ERR_NONFINITE is a right answer:
+ * docs/reliability.md, after F11); the harness keeps that weaker invariant for it. */
 static inline int fz_default_geometry(const nf_params *p)
 {
     const nf_params *d = &nf_params_default;

@@ -90,3 +90,32 @@ def test_goal_inside_a_shape_or_outside_the_box_room_is_refused(lib, target) -> 
         row = getattr(p, target)[0]
         p.goal[0], p.goal[1] = row[0], row[1]
     assert _check(lib, p) == _code(lib, "ERR_PARAM_GOAL")
+
+
+def _move(row, x: float, y: float) -> None:
+    row[0], row[1] = x, y
+
+
+EDITS = [
+    # (what, change, code): every change is one a robot program could make at run time
+    ("the ellipse onto the circle", lambda p: _move(p.ellipse[0], 0.0, -1.0), "ERR_PARAM_OVERLAP"),
+    ("the circle onto a box", lambda p: _move(p.obstacle[0], -1.2, -1.0), "ERR_PARAM_OVERLAP"),
+    ("a box onto a polynomial", lambda p: _move(p.box2[0], -1.5, 1.0), "ERR_PARAM_OVERLAP"),
+    ("a box out of the room", lambda p: _move(p.box4[0], 3.6, -0.5), "ERR_PARAM_OUTSIDE"),
+    ("a circle out of the room", lambda p: _move(p.obstacle[1], 3.0, 2.5), "ERR_PARAM_OUTSIDE"),
+    ("the room shrunk", lambda p: p.workspace_box.__setitem__(2, 1.2), "ERR_PARAM_OUTSIDE"),
+    ("a polynomial moved", lambda p: _move(p.polynomial4[0], -1.4, 1.0), "ERR_PARAM_OBSTACLE"),
+    ("the ellipse to free space", lambda p: _move(p.ellipse[0], 1.9, 1.3), "OK"),
+    ("a box to free space", lambda p: _move(p.box4[0], 2.1, -1.4), "OK"),  # near a corner
+]
+
+
+@pytest.mark.parametrize(("what", "change", "code"), EDITS, ids=[c[0] for c in EDITS])
+def test_edited_geometry_is_checked(lib, what, change, code) -> None:
+    """params_check re-checks edited shapes and any obstacle edited next to one (a new
+    user's audit: an ellipse moved onto a circle and a box moved out of the room passed):
+    bounding discs inside the room and apart, a sound sufficient test; the defaults stay
+    certified by the world validation."""
+    p = lib.params()
+    change(p)
+    assert _check(lib, p) == (0 if code == "OK" else _code(lib, code)), what

@@ -221,6 +221,10 @@ def render_c(
                 "size": g.count * g.width,
                 "padded": padded_count(lane_count(world, g), precision),
                 "room": g.key == room_key,
+                # certified discs of the polynomials (params_check's edited-row test)
+                "bounds": [world.obstacles[k].bound for k in g.indices]
+                if g.key.startswith("polynomial")
+                else [],
                 "soa": _packed_rows(
                     g,
                     values[g.field],
