@@ -90,6 +90,9 @@ def load_bundle(directory: Path, world: World) -> Bundle:
             texts[name] = data.decode()
     mw = manifest.get("world", {})
     same_file = mw.get("sha256") == world.source_sha256
+    src = "WORLD" if world.source.endswith("(bundled)") else world.source
+    no_casadi = "" if any(str(n).endswith(".casadi") for n in files) else " --no-casadi"
+    regenerate = f"nfgen generate {src} --out {directory}{no_casadi}"
     for key, want in (
         ("name", world.name),
         ("sha256", world.source_sha256),
@@ -97,26 +100,26 @@ def load_bundle(directory: Path, world: World) -> Bundle:
     ):
         # The same file under another name: it was generated with --name (the C prefix).
         renamed = key == "name" and same_file and isinstance(mw.get(key), str)
+        origin = (
+            "generated from this file under another name"
+            if renamed
+            else "generated from another world or an earlier version of this file"
+        )
         _expect(
             mw.get(key) == want,
             directory / "manifest.json",
-            f"world.{key} is {mw.get(key)!r}, but the world has {want!r}: the bundle was "
-            + (
-                "generated from this file under another name"
-                if renamed
-                else "generated from another world"
-            ),
-            f"give --name {mw.get(key)} as when it was generated, or regenerate it: "
-            f"nfgen generate WORLD --out {directory}"
+            f"world.{key} is {mw.get(key)!r}, but the world has {want!r}: the bundle was {origin}",
+            f"give --name {mw.get(key)} as when it was generated, or regenerate it: {regenerate}"
             if renamed
-            else f"regenerate it from this world: nfgen generate WORLD --out {directory}",
+            else f"regenerate it from this world: {regenerate}",
         )
     params = manifest.get("params", {})
     _expect(
         params.get("defaults") == json.loads(json.dumps(layout.param_values(world))),
         directory / "manifest.json",
-        "params.defaults differ from the world's parameters: generated from another world",
-        f"regenerate it from this world: nfgen generate WORLD --out {directory}",
+        "params.defaults differ from the world's parameters: the bundle was generated from "
+        "another world or an earlier version of this file",
+        f"regenerate it from this world: {regenerate}",
     )
     fields = [(f.get("name"), f.get("shape")) for f in params.get("fields", [])]
     _expect(

@@ -100,8 +100,10 @@ def test_an_edited_bundled_source_is_refused(seven, tmp_path) -> None:
 
 def test_a_bundle_of_another_world_is_refused(seven, tmp_path) -> None:
     path, _ = seven
-    with pytest.raises(BundleError, match="generated from another world"):
+    with pytest.raises(BundleError, match="generated from another world") as err:
         load_bundle(REPO / "generated" / "paper", _world(path))
+    # the fix names this world's file, not a placeholder
+    assert f"nfgen generate {path} --out " in err.value.fix
 
 
 def test_a_bundle_of_the_same_file_under_another_name_says_to_give_the_name(seven) -> None:

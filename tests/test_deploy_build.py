@@ -208,3 +208,17 @@ def test_demo_counts_and_drives_a_shaped_world(tmp_path: Path) -> None:
         out = _demo(build, "shop", precision, "0.5", "-1.8", "0", "40")
         assert "5 obstacle(s)" in out, out
         assert _final_distance(out) < 0.01 and "controller errors 0" in out, out
+
+
+def test_demo_refuses_a_start_outside_the_world(user_dir: Path, tmp_path: Path) -> None:
+    """A start outside the free space exits 2 before the loop (a new user's audit: the
+    paper's default start, outside their room, ran 40 s of error codes and exited 1)."""
+    args = ("CC=gcc", "WORLD=lab7", "GEN=gen_lab7", f"OUT={tmp_path}")
+    make(*args, "all", cwd=user_dir)
+    b = build_dir(*args, cwd=user_dir)
+    for precision in ("double", "float"):
+        name = "demo_lab7" + ("_float" if precision == "float" else "")
+        proc = subprocess.run([str(b / name), "20", "0", "0", "1"], capture_output=True, text=True)
+        assert proc.returncode == 2, proc.stdout + proc.stderr
+        assert "outside the free space of this world" in proc.stderr
+        assert "t=" not in proc.stdout  # no step was run

@@ -218,8 +218,9 @@ def _build(doc: dict, source: str, name: str) -> World:
         raise WorldError(
             f"{source}: [gains].kappa",
             f"must lie in [{KAPPA_MIN:g}, {KAPPA_MAX:g}], got {g['kappa']!r}",
-            "below 1 the NF's Hessian is unbounded at the goal, above 1000 V is a step; "
-            "the paper uses 5",
+            f"set kappa in [{KAPPA_MIN:g}, {KAPPA_MAX:g}] (the paper uses 5; `nfgen tune-kappa "
+            "FILE` finds the smallest certified value): below 1 the NF's Hessian is unbounded "
+            "at the goal, above 1000 V is a step",
         )
     for key in GAIN_NAMES:
         _positive(g, key, "gains", source)

@@ -5,7 +5,8 @@
  * Start pose [m, m, rad] (default: the paper's start, -2 -0.48 1.5) and simulated
  * duration [s] (default 40). Prints the world header and the precision it was built for,
  * then the pose and wheel speeds every 5 s; exits 0 when the robot ends within 1 cm (and
- * 0.01 rad) of the goal with no controller error, 1 otherwise, 2 on bad arguments.
+ * 0.01 rad) of the goal with no controller error, 1 otherwise, 2 on bad arguments or a
+ * start outside the free space.
  * Replace read_pose() and send_wheel_speeds() with the robot's pose source (units m and
  * rad, heading unwrapped) and motor interface. Build: make -C runtime/c (see Makefile).
  */
@@ -77,6 +78,19 @@ int main(int argc, char **argv)
         return 2;
     }
     nf_controller_init(&state);
+    {
+        /* A start outside this world's free space (the default is the paper's): refuse
+         * it before the loop, which would only count errors (the state is a plain struct:
+         * the probe step changes a copy). */
+        nf_controller_state probe = state;
+        nf_controller_out out;
+        const nf_real pose[3] = { (nf_real)q[0], (nf_real)q[1], (nf_real)q[2] };
+        if (nf_controller_step(&probe, &params, &config, pose, (nf_real)0.0, &out) == NF_ERR_OUTSIDE) {
+            fprintf(stderr, "%s: start (%g, %g, %g) is outside the free space of this world: "
+                "give a start as x y theta\n", argv[0], q[0], q[1], q[2]);
+            return 2;
+        }
+    }
     n_steps = (long)(duration / dt + 0.5);
     for (k = 0; k <= n_steps; ++k) {
         nf_controller_out out;
