@@ -211,7 +211,13 @@ def check_replaceable(path: Path, place: str | None = None) -> None:
         manifest = json.loads((p / "manifest.json").read_text())
         listed = {str(k) for k in manifest.get("files", {})} | {"manifest.json"}
     except (OSError, ValueError, AttributeError):
-        pass
+        if "manifest.json" in entries:
+            raise OutputPathError(
+                place or str(p),
+                f"{p}/manifest.json is not a readable nfgen manifest, so nothing shows which "
+                "files nfgen wrote there; generating replaces the whole directory",
+                "remove the directory if it is an old nfgen output, or give another one",
+            ) from None
     foreign = [e for e in entries if e not in listed]
     if foreign:
         shown = ", ".join(foreign[:3]) + (

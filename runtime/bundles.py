@@ -158,8 +158,10 @@ def cached_bundle(world: World) -> Bundle:
     if (directory / "manifest.json").exists():
         try:
             return load_bundle(directory, world)
-        except BundleError:
-            pass  # a damaged cache entry (the cache is ours): generate it again
+        except BundleError:  # a damaged cache entry (the cache is ours): generate it again
+            import shutil
+
+            shutil.rmtree(directory, ignore_errors=True)
     from nfgen import blockcache
     from nfgen.derive.codegen.bundle import generate_files
 

@@ -146,3 +146,23 @@ def test_simulator_runs_the_bundle(seven) -> None:
     world = _world(path)
     res = Simulator(world, "double", bundle).run((-3.0, -1.0, 0.0), SimOptions(duration=2.0))
     assert res.code == 0 and res.summary()["finite"]
+
+
+def test_an_unreadable_manifest_in_the_cache_is_regenerated(tmp_path, monkeypatch) -> None:
+    """The cache is nfgen's own: an unreadable manifest there is regenerated, while an
+    --out directory with one is refused (nothing shows which files nfgen wrote)."""
+    from nfgen.fsio import OutputPathError, check_replaceable
+
+    monkeypatch.setenv("NFGEN_CACHE", str(tmp_path / "cache"))
+    cached_bundle.cache_clear()
+    world = default_world()
+    first = cached_bundle(world)
+    (first.directory / "manifest.json").write_text("{trunc")
+    cached_bundle.cache_clear()
+    again = cached_bundle(world)
+    assert json.loads((again.directory / "manifest.json").read_text())["files"]
+    cached_bundle.cache_clear()
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "manifest.json").write_text("{trunc")
+    with pytest.raises(OutputPathError, match="not a readable nfgen manifest"):
+        check_replaceable(tmp_path / "out")

@@ -54,3 +54,18 @@ def test_no_report_where_the_escape_runs_or_detection_is_off(paper_world) -> Non
     world = parse_world(GAP.encode(), source="gap.toml", name="gap")
     still = simulator(world).run(SADDLE, SimOptions(duration=1.0, saddle_detection=False))
     assert escape_blocked(world, still, None) is None
+
+
+def test_no_report_at_the_goal(tmp_path: Path) -> None:
+    """At the goal ||grad V|| < eps_s as well; a converged run near a wall is not 'stopped
+    without an escape' (the reviewer's case: the goal 0.2 m from the workspace edge)."""
+    from nfgen.world import default_world_bytes
+
+    text = (
+        default_world_bytes().decode().replace("pose = [0.0, 0.0, 0.0]", "pose = [4.8, 0.0, 0.0]")
+    )
+    assert "pose = [4.8, 0.0, 0.0]" in text
+    world = parse_world(text.encode(), source="goalwall.toml", name="goalwall")
+    res = simulator(world).run((4.0, 0.5, 0.0), SimOptions(duration=30.0))
+    assert res.summary()["converged"]
+    assert escape_blocked(world, res, world.saddle.eps_s) is None

@@ -61,6 +61,9 @@ def test_time_constants_follow_the_eigenvalues() -> None:
     for q0 in (world.goal, (float(saddle[0]), float(saddle[1]), float(world.goal[2]))):
         res = linearize(world, q0, fd_step=0.0)
         assert len(res.time_constants) == len(res.eigenvalues) == 3
+        # the JSON's per-eigenvalue lists align (poles, damping, frequency, tau)
+        assert np.allclose(res.poles, res.eigenvalues, rtol=1e-9, atol=1e-12)
+        assert np.allclose(res.natural_frequency, np.abs(res.eigenvalues), rtol=1e-9)
         for z, tau in zip(res.eigenvalues, res.time_constants, strict=True):
             if z.real < -1e-12:
                 assert tau == pytest.approx(-1.0 / z.real, rel=1e-12)

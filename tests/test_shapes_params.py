@@ -32,7 +32,7 @@ def _check(lib: NfLibrary, p: ctypes.Structure) -> int:
 
 
 def _code(lib: NfLibrary, name: str) -> int:
-    header = generated_sources(WORLD, lib.precision)[lib.names.stem + ".h"]
+    header = generated_sources(lib.world, lib.precision)[lib.names.stem + ".h"]
     return int(re.search(rf"#define {lib.names.macro}{name} (\d+)", header).group(1))
 
 
@@ -103,7 +103,8 @@ EDITS = [
     ("a box onto a polynomial", lambda p: _move(p.box2[0], -1.5, 1.0), "ERR_PARAM_OVERLAP"),
     ("a box out of the room", lambda p: _move(p.box4[0], 3.6, -0.5), "ERR_PARAM_OUTSIDE"),
     ("a circle out of the room", lambda p: _move(p.obstacle[1], 3.0, 2.5), "ERR_PARAM_OUTSIDE"),
-    ("the room shrunk", lambda p: p.workspace_box.__setitem__(2, 1.2), "ERR_PARAM_OUTSIDE"),
+    # the world has polynomials: one may have a second region in a larger room
+    ("the room edited", lambda p: p.workspace_box.__setitem__(2, 3.1), "ERR_PARAM_WORKSPACE"),
     ("a polynomial moved", lambda p: _move(p.polynomial4[0], -1.4, 1.0), "ERR_PARAM_OBSTACLE"),
     ("the ellipse to free space", lambda p: _move(p.ellipse[0], 1.9, 1.3), "OK"),
     ("a box to free space", lambda p: _move(p.box4[0], 2.1, -1.4), "OK"),  # near a corner
@@ -119,3 +120,37 @@ def test_edited_geometry_is_checked(lib, what, change, code) -> None:
     p = lib.params()
     change(p)
     assert _check(lib, p) == (0 if code == "OK" else _code(lib, code)), what
+
+
+@pytest.fixture(scope="module", params=["double", "float"])
+def lone(request: pytest.FixtureRequest) -> NfLibrary:
+    from shaped_worlds import lone_ellipse_world
+
+    return NfLibrary(lone_ellipse_world(), request.param)
+
+
+def test_room_edits_without_polynomials_check_every_disc(lone) -> None:
+    p = lone.params()
+    p.workspace[2] = 1.6  # the ellipse's disc (centre 1, radius 0.74) no longer fits
+    assert _check(lone, p) == _code(lone, "ERR_PARAM_OUTSIDE")
+    p = lone.params()
+    p.workspace[2] = 3.5  # larger: every disc still inside
+    assert _check(lone, p) == 0
+
+
+def test_a_rotation_of_norm_below_one_enlarges_the_disc() -> None:
+    """(c, s) may be off the unit circle by rounding (float: |c^2 + s^2 - 1| <= 1e-5); such
+    a row scales the shape by 1/|(c, s)|, and its disc must grow with it. Float only: the
+    double build allows 1e-12, too little for the effect to show."""
+    from shaped_worlds import lone_ellipse_world
+
+    lone = NfLibrary(lone_ellipse_world(), "float")
+    k = 1.0 - 4e-6
+    p = lone.params()
+    row = p.ellipse[0]
+    row[2], row[3] = k, 0.0
+    r = math.hypot(row[4], row[5])
+    row[0] = 3.0 - r - 1.5e-6  # inside with the unit rotation, outside with 1/k
+    x, r = float(row[0]), math.hypot(float(row[4]), float(row[5]))
+    assert x + r < 3.0 - 5e-7 and x + r / k > 3.0 + 5e-7  # the premise, in float values
+    assert _check(lone, p) == _code(lone, "ERR_PARAM_OUTSIDE")

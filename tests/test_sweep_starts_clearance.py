@@ -67,6 +67,15 @@ def test_the_vector_test_agrees_with_the_scalar_one_in_a_shaped_world() -> None:
     want = np.array([clearance_violation(world, q) is None for q in pts])
     assert (got == want).all()
     assert 0 < (~want).sum() < len(pts)  # both kinds of point are present
+    # An oracle that shares no code with either: every point said clear has free space
+    # all around it within the tolerance (sampled on rings of radius tol/4 ... tol).
+    angles = np.linspace(0.0, 2 * math.pi, 48, endpoint=False)
+    for (x, y), ok in zip(pts, got, strict=True):
+        if ok:
+            for rad in (0.25 * tol, 0.5 * tol, tol):
+                for a in angles:
+                    q = (x + rad * math.cos(a), y + rad * math.sin(a), 0.0)
+                    assert free_space_violation(world, q) is None, (x, y, rad, a)
 
 
 def test_sweep_json_says_what_min_clearance_is(tmp_path: Path) -> None:

@@ -159,6 +159,7 @@ def test_a_kappa_too_large_is_tuned_downwards(tmp_path: Path) -> None:
     out = json.loads(proc.stdout)
     assert out["certified"] and out["kappa"] < 1000.0 and out["recommended_certified"]
     assert any(t["kappa"] == 1000.0 and not t["certified"] for t in out["tried"])
+    assert out["kappa_lower"] is None or out["kappa_lower"] < out["kappa"]
     assert "kappa = 1000.0" in one
     path.write_text(one.replace("kappa = 1000.0", f"kappa = {out['recommended']}"))
     assert run_cli("critical-points", str(path)).returncode == 0

@@ -5,7 +5,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.c.jinja sha256:391a1ad7094936aa5104fea66e1821489c6f49ea559a2df13161257c419c36dd
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:99364f53cc068f26daa3e7289921c074e528683371cc08d1f0d7daaa9323a628
+ *   derivation sha256:46fe964a58515f14c425db23398063c90c1e81bfc5fce71ad1a0229c094f8874
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power

@@ -8,7 +8,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.h.jinja sha256:93891dfad088e39c1aae6b109e49ceb74a97e0c86886c7692bd663374e4f92ce
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:99364f53cc068f26daa3e7289921c074e528683371cc08d1f0d7daaa9323a628
+ *   derivation sha256:46fe964a58515f14c425db23398063c90c1e81bfc5fce71ad1a0229c094f8874
  */
 #ifndef NF_PAPER_FLOAT_H
 #define NF_PAPER_FLOAT_H

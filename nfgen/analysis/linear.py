@@ -178,6 +178,8 @@ def linearize(
     sys = ct.ss(amat, np.zeros((3, 1)), np.eye(3), np.zeros((3, 1)))
     with np.errstate(divide="ignore", invalid="ignore"):
         wn, zeta, poles = ct.damp(sys, doprint=False)
+    order = np.lexsort((np.imag(poles), np.real(poles)))  # as eig: the JSON lists align
+    wn, zeta, poles = np.asarray(wn)[order], np.asarray(zeta)[order], np.asarray(poles)[order]
     # one per eigenvalue, in the eigenvalues' order (ct.damp orders its poles otherwise)
     taus = [None if z.real >= -1e-12 else float(-1.0 / z.real) for z in eig]
     return LinearResult(

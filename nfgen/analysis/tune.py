@@ -188,7 +188,8 @@ def tune_kappa(world: World, progress: ProgressFn | None = None) -> Tuning:
         tried=tried,
         sufficient_bound=sufficient_bound(world),
     )
-    spurious = [kk for kk, v in verdicts.items() if v.spurious_minima]
+    # below the certified value only (the downward search may have tried larger ones)
+    spurious = [kk for kk, v in verdicts.items() if v.spurious_minima and (hi is None or kk < hi)]
     if spurious:
         result.kappa_lower = max(spurious)
         result.spurious_minima_at_lower = verdicts[result.kappa_lower].spurious_minima

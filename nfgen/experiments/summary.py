@@ -52,6 +52,9 @@ def escape_blocked(world: World, result: SimResult, eps_s: float | None) -> dict
     log = result.log
     if eps_s is None or not len(log["t"]) or log["saddle_active"][-1]:
         return None
+    q_end = np.array([log["x"][-1], log["y"][-1], log["theta"][-1]]) - np.asarray(world.goal)
+    if float(np.linalg.norm(q_end)) < CONVERGENCE_TOLERANCE["t_converge"]:
+        return None  # at the goal, where ||grad V|| < eps_s too
     s = world.saddle
     reach = (abs(s.a1) + abs(s.b1)) * 2.0 * np.pi / s.w
     clearance = float(log["clearance"][-1])

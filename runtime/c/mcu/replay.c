@@ -101,6 +101,12 @@ int main(void)
     nf_controller_config config = nf_controller_default_config();
     nf_controller_state state;
     long k;
+    printf("replay %s %s %ld\n", NF_IS_FLOAT ? "float" : "double", NF_BARE_METAL ? "mcu" : "host",
+        nf_replay_count);
+    if (nf_params_check(&params) != NF_OK) { /* the set as generated (certified) */
+        printf("params_check %d\n", nf_params_check(&params));
+        return 2;
+    }
 #if !NF_IS_FLOAT
     {
         /* The double build is the reference at the float build's inputs: its parameters
@@ -116,12 +122,6 @@ int main(void)
 #endif
     }
 #endif
-    printf("replay %s %s %ld\n", NF_IS_FLOAT ? "float" : "double", NF_BARE_METAL ? "mcu" : "host",
-        nf_replay_count);
-    if (nf_params_check(&params) != NF_OK) {
-        printf("params_check %d\n", nf_params_check(&params));
-        return 2;
-    }
     nf_controller_init(&state);
     nf_mark_begin(); /* calibration: an empty bracket, the overhead of the markers */
     nf_mark_end();
