@@ -222,3 +222,12 @@ def test_default_workers_run_a_small_sweep_in_this_process(paper_world: World) -
     assert 4 * round(SHORT.duration * SHORT.rate) <= SERIAL_STEPS
     assert run_sweep(paper_world, starts, SHORT).workers == 1
     assert run_sweep(paper_world, starts, SHORT, workers=2).workers == 2
+
+
+def test_json_options_give_the_eps_s_used(paper_world: World) -> None:
+    """As nfgen simulate does: the world's eps_s when the options leave it unset, None
+    with detection off (a new user saw null beside simulate's 0.01)."""
+    starts = random_starts(paper_world, 1, seed=2)
+    assert run_sweep(paper_world, starts, SHORT).to_json()["options"]["eps_s"] == 0.01
+    off = SimOptions(duration=SHORT.duration, saddle_detection=False)
+    assert run_sweep(paper_world, starts, off).to_json()["options"]["eps_s"] is None

@@ -163,3 +163,17 @@ def test_a_kappa_too_large_is_tuned_downwards(tmp_path: Path) -> None:
     assert "kappa = 1000.0" in one
     path.write_text(one.replace("kappa = 1000.0", f"kappa = {out['recommended']}"))
     assert run_cli("critical-points", str(path)).returncode == 0
+
+
+def test_a_certified_larger_world_kappa_is_kept(tuned) -> None:
+    """--write never lowers a certified kappa (a new user's world converged in 63 s at the
+    margin value 4.1, in 38 s at its own kappa 5): the paper world's 5 is certified and
+    above 3.73 x 1.25, so it is recommended; the seven-obstacle world's 5 is not certified,
+    so the margin value is."""
+    world, _, _, doc = tuned
+    margin = round_up(doc["kappa"] * 1.25)
+    if world.name == "paper":
+        assert doc["recommended_reason"] == "world" and doc["recommended"] == 5.0 > margin
+    else:
+        assert doc["recommended_reason"] == "margin" and doc["recommended"] == margin
+    assert doc["recommended_certified"]

@@ -11,7 +11,8 @@ is found by the certification itself (:func:`nfgen.analysis.validity.check_valid
 2. Bisect (geometric mean) the bracket [invalid, valid] until their ratio is <= 1.01.
 3. Check a few values above the certified one (x 1.5, x 2, x 4 within the allowed range):
    validity is not proven monotone in kappa, so they are certified too.
-4. Recommend kappa x (1 + MARGIN) rounded up to two significant digits, certified as well:
+4. Recommend kappa x (1 + MARGIN) rounded up to two significant digits, certified as well
+   (or the world's own kappa where that is certified and larger: it is kept):
    just above the threshold a spurious minimum and a saddle have just merged, so V is
    nearly flat there and a robot crawls through (docs/validity.md has the measured cost).
 
@@ -58,6 +59,9 @@ class Tuning:
     #: (e.g. a failed certification next to the merge), if it is above kappa_lower.
     invalid_without_spurious: float | None = None
     sufficient_bound: dict = field(default_factory=dict)
+    #: "margin": certified x (1 + MARGIN), rounded up; "world": the world's own kappa, kept
+    #: because it is certified and larger.
+    recommended_reason: str = "margin"
 
     def as_json(self) -> dict:
         return {
@@ -72,6 +76,7 @@ class Tuning:
             "recommended": self.recommended,
             "recommended_margin": MARGIN,
             "recommended_certified": self.recommended_certified,
+            "recommended_reason": self.recommended_reason,
             "checks_above": self.checks_above,
             "invalid_without_spurious": self.invalid_without_spurious,
             "sufficient_bound": self.sufficient_bound,
@@ -204,6 +209,11 @@ def tune_kappa(world: World, progress: ProgressFn | None = None) -> Tuning:
                     {"kappa": kk, "certified": valid(kk, "checking above", 0.85)}
                 )
         rec = min(KAPPA_MAX, round_up(hi * (1.0 + MARGIN)))
+        if verdicts[k].certified and k > rec:
+            # The world's own kappa is certified and larger: keep it. V flattens towards
+            # the threshold, so the margin value can converge slower than what the user had
+            # (a new user's world: 63 s at 4.1 against 38 s at 5).
+            rec, result.recommended_reason = k, "world"
         result.recommended = rec
         result.recommended_certified = valid(rec, "checking the recommendation", 0.95)
     result.evaluations = len(tried)

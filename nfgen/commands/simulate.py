@@ -308,7 +308,8 @@ def run_experiment_cmd(args: argparse.Namespace) -> int:
         applies = paper_world and (start is None or exp.start == "saddle")
         entry = {"title": exp.title, "ours": ours, "paper": exp.paper if applies else None}
         figure = f" ({exp.paper['figure']})" if applies else ""
-        lines.append(f"experiment {n}: {exp.title}{figure}, start {fmt_pose(ours['start'])}")
+        why = " (the saddle nearest the paper's (-1.73, 0))" if exp.start == "saddle" else ""
+        lines.append(f"experiment {n}: {exp.title}{figure}, start {fmt_pose(ours['start'])}{why}")
         for key in (k for k in exp.paper if k not in ("figure", "note")):
             value = _with_unit(ours.get(key), key)
             if key == "t_converge" and ours.get(key) is None:  # say for how long it ran
@@ -328,9 +329,10 @@ def run_experiment_cmd(args: argparse.Namespace) -> int:
         if plot_dir is not None:
             from nfgen.experiments.plots import run_figure
 
-            paths = run_figure(
-                world, res, f"Experiment {n}: {exp.title}", used, plot_dir, f"experiment{n}"
-            )
+            title = f"Experiment {n}: {exp.title}"
+            if not applies:  # not the paper's figure: say whose world and start it is
+                title = f"{world.name}, experiment {n}: {exp.title}, from {fmt_pose(ours['start'])}"
+            paths = run_figure(world, res, title, used, plot_dir, f"experiment{n}")
             entry["plots"] = [str(p) for p in paths]
             lines.append(f"  plots: {', '.join(str(p) for p in paths)}")
         results[str(n)] = entry

@@ -145,7 +145,12 @@ def run_sweep_cmd(args: argparse.Namespace) -> int:
         f"{s['workers']} worker{'s' if s['workers'] != 1 else ''} ({s['backend']})",
     ]
     if s["min_clearance"] is not None:
-        kind = "" if s["min_clearance_kind"] == "exact" else " (a lower bound, see --json)"
+        kind = (
+            ""
+            if s["min_clearance_kind"] == "exact"
+            else " (a lower bound: shapes by their circumscribed circles, 0 inside them; "
+            "nfgen simulate gives the exact clearance)"
+        )
         lines.append(f"min clearance [m]  {s['min_clearance']:.4g} over all runs{kind}")
     if s["controller_errors"]:
         lines.append(f"controller errors  in {s['controller_errors']} runs (see --json)")

@@ -5,7 +5,14 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from nfgen.analysis.tune import MARGIN, TOLERANCE, Tuning, tune_kappa, world_text_with_kappa
+from nfgen.analysis.tune import (
+    MARGIN,
+    TOLERANCE,
+    Tuning,
+    round_up,
+    tune_kappa,
+    world_text_with_kappa,
+)
 from nfgen.cli import add_world_argument, emit, emit_failed, load_world, read_world_file
 from nfgen.errors import EXIT_OK, CheckFailed, UsageError
 from nfgen.world import default_world_bytes
@@ -101,10 +108,20 @@ def render_text(r: Tuning, world: str, written: dict | None, hint: str | None = 
             if r.kappa_lower is not None
             else ""
         )
-        lines.append(
-            f"  recommended kappa = {r.recommended:g} (certified + {100 * MARGIN:g} % margin, "
-            f"rounded up; {'certified' if r.recommended_certified else 'NOT certified'}){why}"
-        )
+        if r.recommended_reason == "world":
+            margin = round_up(r.kappa * (1.0 + MARGIN))
+            lines.append(
+                f"  recommended kappa = {r.recommended:g}: the world's own, certified and above "
+                f"the certified + {100 * MARGIN:g} % margin value {margin:g}, is kept (--write "
+                f"never lowers a certified kappa; {margin:g} is certified too, to try by hand: "
+                "closer to the threshold V is flatter, docs/validity.md)"
+            )
+        else:
+            cert = "certified" if r.recommended_certified else "NOT certified"
+            lines.append(
+                f"  recommended kappa = {r.recommended:g} (certified + {100 * MARGIN:g} % "
+                f"margin, rounded up; {cert}){why}"
+            )
         if hint:
             lines.append(
                 f"  at the recommended kappa V is flat over much of the free space: {hint}"

@@ -131,12 +131,14 @@ def _panel_path(ax, world: World, log: dict, eps_s: float | None) -> None:
     xs, ys, v, g = field_grid(world, extent)
     cs = ax.contour(xs, ys, v, levels=V_LEVELS, colors="0.6", linewidths=0.6)
     ax.clabel(cs, fmt="%.1f", fontsize=6, inline_spacing=2)
-    handles = [Line2D([], [], color="0.6", lw=0.6, label="V contours (labelled)")]
+    # V and the region are functions of the heading too: this is the goal's slice
+    slice_ = f"at theta = goal's {world.goal[2]:g} rad"
+    handles = [Line2D([], [], color="0.6", lw=0.6, label=f"V contours {slice_}")]
     if eps_s is not None and np.any(g < eps_s):
         ax.contourf(xs, ys, g, levels=[0, eps_s], colors=[DETECTION], alpha=0.5)
         ax.contour(xs, ys, g, levels=[eps_s], colors=[DETECTION], linewidths=0.8)
         handles.append(
-            Patch(color=DETECTION, alpha=0.5, label=f"detection, ||grad V|| < {eps_s:g}")
+            Patch(color=DETECTION, alpha=0.5, label=f"detection, ||grad V|| < {eps_s:g}, {slice_}")
         )
     draw_world(ax, world)
     ws = world.workspace

@@ -169,9 +169,13 @@ class SweepResult:
 
     def to_json(self) -> dict[str, Any]:
         """The summary at the top level, the options, and the per-pose list under ``poses``."""
+        from nfgen.experiments.summary import eps_s_used
+
+        # eps_s as used (the world's unless the options gave one), as nfgen simulate says
+        options = asdict(self.options) | {"eps_s": eps_s_used(self.world, self.options)}
         return {
             "world": self.world.name,
-            "options": asdict(self.options),
+            "options": options,
             "precision": self.precision,
             **self.summary(),
             "poses": [p.to_json() for p in self.poses],
