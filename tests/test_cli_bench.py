@@ -77,9 +77,15 @@ def calls(monkeypatch):
 def test_regen_n_is_off_unless_given(calls, capsys) -> None:
     assert cli.main(["bench", "--n", "4,16", "--json"]) == 0
     assert calls[-1]["regen_only"] == ()
-    assert set(json.loads(capsys.readouterr().out)) == {"4", "16", "cost_model", "machine"}
+    doc = json.loads(capsys.readouterr().out)
+    assert set(doc) == {"4", "16", "cost_model", "machine", "world"}
+    # the paper world has 4 circles: N = 4 times it, N = 16 a synthetic lattice
+    assert doc["world"] == "paper" and doc["4"]["obstacles"] == "world"
+    assert doc["16"]["obstacles"] == "synthetic lattice of circles"
     assert cli.main(["bench", "--n", "4", "--regen-n", "1024", "--json"]) == 0
     assert calls[-1]["regen_only"] == (1024,)
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["cost_model"] == {} and "two or more timed N" in doc["cost_model_note"]
 
 
 def test_no_mcu_skips_the_emulated_section(calls) -> None:

@@ -139,7 +139,14 @@ def run(args: argparse.Namespace) -> int:
             progress=on_row,
             regen_only=regen_only,
         )
+    from nfgen.benchmarks.bench import circles_only
+
     payload: dict = dict(results)
+    payload["world"] = world.name
+    for row in results.values():  # which obstacles each N timed (module doc of bench)
+        if isinstance(row, dict) and "n" in row:
+            own = row["n"] == world.n_obstacles and circles_only(world)
+            row["obstacles"] = "world" if own else "synthetic lattice of circles"
     if args.rss:
         import tempfile
         from pathlib import Path
@@ -147,6 +154,8 @@ def run(args: argparse.Namespace) -> int:
         with tempfile.TemporaryDirectory() as tmp:
             payload["generate_peak_rss_mib_n256"] = peak_rss_generate(256, Path(tmp))
     payload["cost_model"] = cost_model(results)
+    if not payload["cost_model"]:
+        payload["cost_model_note"] = "needs two or more timed N (the fit uses N >= 16 if two are)"
     payload["machine"] = machine()  # before the text: its title names the compile target
     text = "" if args.json else bench_text(results, args.passes, payload, world.name)
     # Optional and separate (deploy, issue 12): the float step on an emulated Cortex-M4F.
