@@ -71,12 +71,15 @@ def _pose(value: object, name: str, world: World | None = None) -> tuple[float, 
     ``world``, also in its free space and clear of its boundaries, as the CLI requires."""
     import math
 
+    import numpy as np
+
     from nfgen.errors import ArgumentError
 
     try:
-        q = tuple(float(v) for v in value)  # type: ignore[union-attr]
+        arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        q = ()
+        arr = np.zeros(0)
+    q = tuple(float(v) for v in arr) if arr.shape == (3,) else ()
     if isinstance(value, str) or len(q) != 3 or not all(math.isfinite(v) for v in q):
         raise ArgumentError(
             name, f"{value!r} is not three finite numbers"[:200], "give (x, y, theta)"

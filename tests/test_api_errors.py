@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 import nfgen
@@ -31,6 +32,7 @@ from nfgen.errors import ArgumentError
         (lambda: nfgen.evaluate(None, "0,0,0"), "pose"),
         (lambda: nfgen.evaluate(None, None), "pose"),
         (lambda: nfgen.evaluate(None, [[1.0], [0.5], [0.0]]), "pose"),
+        (lambda: nfgen.evaluate(None, np.array([[1.0], [0.5], [0.0]])), "pose"),
         (lambda: nfgen.evaluate(None, (-2.0, -0.48), backend="c"), "pose"),
         (lambda: nfgen.evaluate(None, (10.0, 0.0, 0.0), backend="c"), "pose"),
         (lambda: nfgen.evaluate("nfgen/worlds/paper.toml", (1.0, 0.5, 0.0)), "world"),
