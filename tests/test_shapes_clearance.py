@@ -5,6 +5,7 @@ needs clearance >= its reach, never relies on the circle terms alone."""
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -56,3 +57,35 @@ def test_clearance_is_a_lower_bound_of_the_distance(name) -> None:
         assert 0.0 <= c <= true + 1e-9, (x, y, c, true)
         checked += 1
     assert checked > 100
+
+
+@pytest.mark.parametrize("name", ["mixed", "mixed_box"])
+def test_clearance_is_tight_beside_a_shapes_side(name) -> None:
+    """Beside the middle of a box's or an ellipse's side (along its shorter axis, delta
+    out: the nearest boundary point is the side's middle, the shapes being convex, so the
+    distance is delta exactly) the clearance is that distance (the norm bound), not 0 as
+    the circumscribed circle alone gave: the escape's guard is not blocked next to every
+    long shape."""
+    world = _world(name)
+    sim = Simulator(world, "double")
+    fn = getattr(sim.lib, sim.names.prefix + "clearance")
+    fn.argtypes = [ctypes.POINTER(sim.Params), ctypes.c_double, ctypes.c_double]
+    fn.restype = ctypes.c_double
+    p = sim.params()
+    delta, seen = 0.02, 0
+    for k, o in enumerate(world.obstacles):
+        if o.kind not in ("ellipse", "box"):
+            continue
+        others = [q for j, q in enumerate(world.obstacles) if j != k]
+        rest = _boundaries(dataclasses.replace(world, obstacles=tuple(others)))
+        (a, b), (c, s) = o.axes, o.rotation
+        for sign in (1.0, -1.0):
+            along = (-s, c) if b <= a else (c, s)
+            r = min(a, b) + delta
+            x, y = o.center[0] + sign * r * along[0], o.center[1] + sign * r * along[1]
+            if float(np.min(np.hypot(rest[:, 0] - x, rest[:, 1] - y))) < 2 * delta:
+                continue  # another boundary is about as near
+            got = fn(ctypes.byref(p), x, y)
+            assert got == pytest.approx(delta, rel=1e-6), (o, x, y, got)
+            seen += 1
+    assert seen >= 3

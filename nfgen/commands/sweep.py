@@ -148,8 +148,8 @@ def run_sweep_cmd(args: argparse.Namespace) -> int:
         kind = (
             ""
             if s["min_clearance_kind"] == "exact"
-            else " (a lower bound: shapes by their circumscribed circles, 0 inside them; "
-            "nfgen simulate gives the exact clearance)"
+            else " (for shapes a lower bound, see min_clearance_kind in --json; nfgen "
+            "simulate gives the exact clearance)"
         )
         lines.append(f"min clearance [m]  {s['min_clearance']:.4g} over all runs{kind}")
     if s["controller_errors"]:

@@ -163,8 +163,9 @@ class SweepResult:
         if is_circle_world(self.world):
             return "exact"
         return (
-            "lower bound: shapes by their circumscribed circles, a box room by its "
-            "inscribed ellipse, 0 within them (nfgen simulate gives the exact clearance)"
+            "lower bound: a box or ellipse by the larger of its circumscribed circle's and a "
+            "norm bound (exact beside a side's middle), a polynomial by its disc, a box room "
+            "by its inscribed ellipse (nfgen simulate gives the exact clearance)"
         )
 
     def to_json(self) -> dict[str, Any]:

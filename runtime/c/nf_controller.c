@@ -221,7 +221,10 @@ static void nf_escape_amplitudes(const nf_params *p, nf_real dx, nf_real dy, nf_
  * clamped at 0 (within a bounding circle, or in a room's corner beyond its inscribed
  * ellipse, 0: the escape is not allowed there; a pose inside a shape is not reported
  * negative, the evaluation's ERR_OUTSIDE tells it):
- * ellipses and boxes by their circumscribed circles (radius hypot(a, b)), polynomials by
+ * ellipses and boxes by the larger of two bounds: their circumscribed circles (radius
+ * hypot(a, b)) and min(a, b) (rho - 1) / |(c, s)| with rho = max(|u|/a, |v|/b) in the
+ * shape's frame (rho is at most the shape's own norm ||(u/a, v/b)||_2p, which grows by at
+ * most |(c, s)| |w| / min(a, b) over a step w: tight beside a long side), polynomials by
  * their validated discs, a box workspace by its inscribed ellipse (a superellipse of
  * exponent p >= 1 holds the ellipse of its half-axes; a point at normalised radius rho
  * inside it is min(a, b)(1 - rho) from its boundary). Returns the updated best. */
@@ -241,7 +244,13 @@ static nf_real nf_shape_clearance(const nf_params *p, nf_real x, nf_real y, nf_r
         const nf_real *r_ = (const nf_real *)p->field + i * (width); \
         if ((kind) == 0) { \
             const nf_real dx = x - r_[0], dy = y - r_[1]; \
+            const nf_real u = NF_FABS(r_[2] * dx + r_[3] * dy) / r_[4]; \
+            const nf_real v = NF_FABS(r_[2] * dy - r_[3] * dx) / r_[5]; \
+            const nf_real k = NF_SQRT(r_[2] * r_[2] + r_[3] * r_[3]); \
+            const nf_real rho = u > v ? u : v, lo = r_[4] < r_[5] ? r_[4] : r_[5]; \
             nf_real d = NF_SQRT(dx * dx + dy * dy) - NF_SQRT(r_[4] * r_[4] + r_[5] * r_[5]); \
+            const nf_real dn = lo * (rho - NF_C(1.0)) / k; /* the norm bound, above */ \
+            d = dn > d ? dn : d; \
             d = d > NF_C(0.0) ? d : NF_C(0.0); \
             best = d < best ? d : best; \
         } else if ((kind) == 2) { \

@@ -10,8 +10,9 @@
  * clamped at 0 (within a bounding circle, or in a room's corner beyond its inscribed
  * ellipse, 0: the escape is not allowed there; a pose inside a shape is not reported
  * negative, the evaluation's ERR_OUTSIDE tells it):
- * ellipses and boxes by their circumscribed circles (radius hypot(a, b)), polynomials by
- * their validated discs, a box workspace by its inscribed ellipse (a superellipse of
+ * ellipses and boxes by the larger of their circumscribed circle's bound and the norm
+ * bound min(a, b) (rho - 1) / |(c, s)| (nf_controller.c says why), polynomials by their
+ * validated discs, a box workspace by its inscribed ellipse (a superellipse of
  * exponent p >= 1 holds the ellipse of its half-axes; a point at normalised radius rho
  * inside it is min(a, b)(1 - rho) from its boundary). Returns the updated best. */
 static double nf_sim_shape_clearance(const nf_params *p, double x, double y, double best)
@@ -33,7 +34,12 @@ static double nf_sim_shape_clearance(const nf_params *p, double x, double y, dou
         if ((kind) == 0) { \
             const double dx = x - (double)r_[0], dy = y - (double)r_[1]; \
             const double ha = (double)r_[4], hb = (double)r_[5]; \
+            const double c_ = (double)r_[2], s_ = (double)r_[3]; \
+            const double u = fabs(c_ * dx + s_ * dy) / ha, v = fabs(c_ * dy - s_ * dx) / hb; \
+            const double rho = u > v ? u : v, lo = ha < hb ? ha : hb; \
+            const double dn = lo * (rho - 1.0) / sqrt(c_ * c_ + s_ * s_); \
             double d = sqrt(dx * dx + dy * dy) - sqrt(ha * ha + hb * hb); \
+            d = dn > d ? dn : d; /* the controller's two bounds (nf_controller.c) */ \
             d = d > 0.0 ? d : 0.0; \
             best = d < best ? d : best; \
         } else if ((kind) == 2) { \
