@@ -1,7 +1,5 @@
 """``python -m nfgen``: the same as the ``nfgen`` command."""
 
-import sys
+from nfgen.cli import entry
 
-from nfgen.cli import main
-
-sys.exit(main())
+entry()

@@ -293,6 +293,20 @@ def main(argv: Sequence[str] | None = None) -> int:
             signal.signal(signum, handler)
 
 
+def entry() -> None:
+    """The ``nfgen`` console script and ``python -m nfgen``: :func:`main`, then exit with
+    its code. After an interrupt (130) the process leaves by ``os._exit``: CPython ends a
+    process by SIGINT at exit once a KeyboardInterrupt has escaped code it ran through its
+    C API, even one nfgen caught (a CI run of tests/test_interrupted_generate.py: exit -2
+    after "interrupted"); everything is cleaned up and flushed by then."""
+    code = main()
+    if code == 130:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(130)
+    sys.exit(code)
+
+
 def _run(parser: argparse.ArgumentParser, argv: list[str]) -> int:
     args = parser.parse_args(_attach_negative_values(argv))
     try:

@@ -359,3 +359,29 @@ def test_remove_stale_siblings_only_takes_old_dead_matching_directories(tmp_path
     removed = remove_stale_siblings(target, before=before)
     assert {p.name for p in removed} == old
     assert set(os.listdir(tmp_path)) == {"paper", young, *alive, *others}
+
+
+def test_entry_leaves_by_os_exit_after_an_interrupt(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The console script's exit after "interrupted" is 130 whatever CPython's exit does
+    (it ended a CI run by SIGINT, exit -2, after nfgen had caught the interrupt): entry()
+    flushes and calls os._exit(130); any other code leaves through sys.exit."""
+    from nfgen import cli
+
+    exits: list[int] = []
+
+    class Left(Exception):
+        pass
+
+    def fake_exit(code: int) -> None:
+        exits.append(code)
+        raise Left
+
+    monkeypatch.setattr(cli.os, "_exit", fake_exit)
+    monkeypatch.setattr(cli, "main", lambda: 130)
+    with pytest.raises(Left):
+        cli.entry()
+    assert exits == [130]
+    monkeypatch.setattr(cli, "main", lambda: 2)
+    with pytest.raises(SystemExit) as done:
+        cli.entry()
+    assert done.value.code == 2 and exits == [130]
