@@ -295,10 +295,12 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def entry() -> None:
     """The ``nfgen`` console script and ``python -m nfgen``: :func:`main`, then exit with
-    its code. After an interrupt (130) the process leaves by ``os._exit``: CPython ends a
-    process by SIGINT at exit once a KeyboardInterrupt has escaped code it ran through its
-    C API, even one nfgen caught (a CI run of tests/test_interrupted_generate.py: exit -2
-    after "interrupted"); everything is cleaned up and flushed by then."""
+    its code. After an interrupt (130) the process leaves by ``os._exit``, so that the
+    code is 130 whatever the interpreter's exit does: a CI run of
+    tests/test_interrupted_generate.py ended by SIGINT (exit -2) after nfgen had caught a
+    SIGTERM and printed "interrupted" (likely CPython's exit-by-SIGINT once it has seen a
+    KeyboardInterrupt escape code run through its C API; not reproduced here). Everything
+    is cleaned up by then; the standard streams are flushed first."""
     code = main()
     if code == 130:
         sys.stdout.flush()
