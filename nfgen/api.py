@@ -85,9 +85,9 @@ def _pose(value: object, name: str, world: World | None = None) -> tuple[float, 
             name, f"{value!r} is not three finite numbers"[:200], "give (x, y, theta)"
         )
     if world is not None:
-        from nfgen.world import clearance_violation, free_space_violation
+        from nfgen.world import start_violation
 
-        why = free_space_violation(world, q) or clearance_violation(world, q)
+        why = start_violation(world, q)
         if why:
             raise ArgumentError(name, f"pose {list(q)} is {why}", "start in the free space")
     return q  # type: ignore[return-value]

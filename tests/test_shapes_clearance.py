@@ -35,14 +35,20 @@ def _boundaries(world) -> np.ndarray:
     return np.vstack(pts)
 
 
-@pytest.mark.parametrize("name", ["mixed", "mixed_box"])
-def test_clearance_is_a_lower_bound_of_the_distance(name) -> None:
-    world = _world(name)
+def _clearance(world):
+    """The simulator's C clearance of ``world`` at its default parameters, as (x, y) -> m."""
     sim = Simulator(world, "double")
     fn = getattr(sim.lib, sim.names.prefix + "clearance")
     fn.argtypes = [ctypes.POINTER(sim.Params), ctypes.c_double, ctypes.c_double]
     fn.restype = ctypes.c_double
     p = sim.params()
+    return lambda x, y: fn(ctypes.byref(p), x, y)
+
+
+@pytest.mark.parametrize("name", ["mixed", "mixed_box"])
+def test_clearance_is_a_lower_bound_of_the_distance(name) -> None:
+    world = _world(name)
+    clearance = _clearance(world)
     rng = np.random.default_rng(2)
     edge = _boundaries(world)
     checked = 0
@@ -52,7 +58,7 @@ def test_clearance_is_a_lower_bound_of_the_distance(name) -> None:
             float(sh.obstacle_beta(o, x, y)) <= 0 for o in world.obstacles
         ):
             continue
-        c = fn(ctypes.byref(p), float(x), float(y))
+        c = clearance(float(x), float(y))
         true = float(np.min(np.hypot(edge[:, 0] - x, edge[:, 1] - y)))
         assert 0.0 <= c <= true + 1e-9, (x, y, c, true)
         checked += 1
@@ -67,11 +73,7 @@ def test_clearance_is_tight_beside_a_shapes_side(name) -> None:
     the circumscribed circle alone gave: the escape's guard is not blocked next to every
     long shape."""
     world = _world(name)
-    sim = Simulator(world, "double")
-    fn = getattr(sim.lib, sim.names.prefix + "clearance")
-    fn.argtypes = [ctypes.POINTER(sim.Params), ctypes.c_double, ctypes.c_double]
-    fn.restype = ctypes.c_double
-    p = sim.params()
+    clearance = _clearance(world)
     delta, seen = 0.02, 0
     for k, o in enumerate(world.obstacles):
         if o.kind not in ("ellipse", "box"):
@@ -85,7 +87,7 @@ def test_clearance_is_tight_beside_a_shapes_side(name) -> None:
             x, y = o.center[0] + sign * r * along[0], o.center[1] + sign * r * along[1]
             if float(np.min(np.hypot(rest[:, 0] - x, rest[:, 1] - y))) < 2 * delta:
                 continue  # another boundary is about as near
-            got = fn(ctypes.byref(p), x, y)
+            got = clearance(x, y)
             assert got == pytest.approx(delta, rel=1e-6), (o, x, y, got)
             seen += 1
     assert seen >= 3

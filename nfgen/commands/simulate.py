@@ -155,13 +155,13 @@ def saddle_option(text: str | None) -> tuple[bool, float | None]:
 def run_simulate(args: argparse.Namespace) -> int:
     from nfgen.experiments.summary import eps_s_used, run_summary
     from nfgen.runtime.sim import SimOptions, simulator
-    from nfgen.world import clearance_violation, free_space_violation
+    from nfgen.world import start_violation
 
     world = load_world(args.world, args.name)
     require_generated_shapes(world, "nfgen simulate")
     plot_dir = plot_directory(args.plot, "simulate.png and simulate.svg")
     start = parse_numbers(args.start, 3, "--start", "X,Y,THETA, e.g. --start -2,-0.48,1.5")
-    why = free_space_violation(world, start) or clearance_violation(world, start)
+    why = start_violation(world, start)
     if why:
         raise UsageError("--start", f"start pose {list(start)} is {why}", "start in the free space")
     detect, eps = saddle_option(args.saddle)

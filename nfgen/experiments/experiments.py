@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from nfgen.analysis.runs import saturation_intervals
 from nfgen.errors import ArgumentError
 from nfgen.runtime.sim import SimOptions, SimResult, simulator
-from nfgen.world import World, clearance_violation, free_space_violation
+from nfgen.world import World, start_violation
 
 PAPER_START = (-2.0, -0.48, 1.5)
 #: [m, rad] measurement noise of experiment 5 (docs/experiments.md discusses the choice).
@@ -101,7 +101,7 @@ def experiment_start(
     if EXPERIMENTS[number].start == "saddle":
         return saddle_start(world)
     q = PAPER_START if start is None else tuple(float(v) for v in start)
-    why = free_space_violation(world, q) or clearance_violation(world, q)
+    why = start_violation(world, q)
     if why:
         whose = "the paper's start" if start is None else "the start"
         raise ArgumentError(

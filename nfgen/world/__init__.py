@@ -32,6 +32,7 @@ from nfgen.world.geometry import (
     clearance_violation,
     free_space_violation,
     nearest_boundary,
+    start_violation,
 )
 from nfgen.world.model import (
     Box,
@@ -86,5 +87,6 @@ __all__ = [
     "free_space_violation",
     "nearest_boundary",
     "parse_world",
+    "start_violation",
     "world_name_from_filename",
 ]

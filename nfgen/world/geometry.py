@@ -253,6 +253,12 @@ def clear_of_boundaries(world: World, x, y):
     return ok
 
 
+def start_violation(world: World, pose: Sequence[float]) -> str | None:
+    """Why ``pose`` cannot start a run (or be linearised about): outside the closed free
+    space or within the clearance tolerance of a boundary; None if it can."""
+    return free_space_violation(world, pose) or clearance_violation(world, pose)
+
+
 def free_space_violation(world: World, pose: Sequence[float]) -> str | None:
     """Why ``pose`` is not in the closed free space, or None if it is (float test).
 
