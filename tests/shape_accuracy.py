@@ -1,5 +1,7 @@
 """Accuracy of every backend on mixed-shape worlds against the 50-digit reference: the
-mixed-shape rows of docs/numerics.md. Run: python tests/shape_accuracy.py [POSES]."""
+mixed-shape rows of docs/numerics.md, through ``eval`` (the exact pass) and ``eval_packed``
+(the circle and shape lanes; a flagged pose goes to the exact pass there too). Run:
+python tests/shape_accuracy.py [POSES]."""
 
 from __future__ import annotations
 
@@ -13,6 +15,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from shape_sampling import float32_world, sample
 from shape_worlds import mixed_box_world, mixed_world
 
+from nfgen.benchmarks.packed import PackedEval
 from nfgen.derive import reference
 from nfgen.derive.codegen.casadi.emit import casadi_functions
 from nfgen.runtime.bindings import NfLibrary
@@ -28,14 +31,16 @@ def _rel(a, b) -> float:
 
 def measure(world, count: int) -> list:
     dbl, flt = NfLibrary(world, "double"), NfLibrary(world, "float")
+    pdbl, pflt = PackedEval(dbl), PackedEval(flt)
     cas = casadi_functions(world)[f"nf_{world.name}_eval_world"]
     fworld = float32_world(world)
-    worst = [0.0] * 5
+    worst = [0.0] * 8
     for q in sample(world, count, seed=1, box=3.0):
         ref = reference.evaluate(world, q)
         g = [float(v) for v in ref.grad]
         h = [[float(v) for v in r] for r in ref.hessian]
         _, out = dbl.evaluate(q)
+        _, pout = pdbl.evaluate(q)
         res = cas(q)
         errs = [
             _rel(out["grad"], g),
@@ -43,14 +48,19 @@ def measure(world, count: int) -> list:
             0.0,
             _rel(np.asarray(res[1]).ravel(), g),
             _rel(np.asarray(res[2]), h),
+            _rel(pout["grad"], g),
+            _rel(pout["hess"], h),
+            0.0,
         ]
         qf = tuple(float(np.float32(v)) for v in q)
         code, fout = flt.evaluate(qf)
-        if code == 0 and free_space_violation(fworld, qf) is None:
+        pcode, pfout = pflt.evaluate(qf)
+        if code == 0 and pcode == 0 and free_space_violation(fworld, qf) is None:
             try:
                 gf = [float(v) for v in reference.evaluate(fworld, qf).grad]
                 if np.linalg.norm(gf) >= 1e-30:
                     errs[2] = _rel(fout["grad"], gf)
+                    errs[7] = _rel(pfout["grad"], gf)
             except Exception:  # on the float world's boundary exactly
                 pass
         worst = [max(a, b) for a, b in zip(worst, errs, strict=True)]
@@ -68,8 +78,11 @@ def main() -> None:
         ("shape_worlds.mixed_world", mixed_world()),
         ("shape_worlds.mixed_box_world", mixed_box_world()),
     ]
-    print("| world | N | κ | poses | double ∇V | double H | float ∇V | CasADi ∇V | CasADi H |")
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print(
+        "| world | N | κ | poses | double ∇V | double H | float ∇V | CasADi ∇V | CasADi H "
+        "| packed double ∇V | packed double H | packed float ∇V |"
+    )
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for name, w in worlds:
         e = measure(w, count)
         cells = " | ".join(f"{v:.1e}" for v in e)

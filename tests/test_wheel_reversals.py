@@ -39,8 +39,10 @@ def test_experiment_1_reverses_the_wheels_at_100_hz_only_with_the_new_algorithm(
 
 @pytest.mark.parametrize("start", [(-3.5, 3.0, 0.0)])
 def test_the_yard_world_reverses_them_for_seconds(start) -> None:
+    """Their count and kind, not their duration: that depends on rounding (docs: a
+    6e-18 m difference at step 487 of this run turned 8 s of them into 1.2 s)."""
     log = simulate(load_world(YARD), start).log
-    t = np.asarray(log["t"])[1:]
-    big = _jumps(log) > 10.0
-    assert big.sum() >= 50, big.sum()  # 75 in the doc
-    assert t[big].max() - t[big].min() > 5.0  # 8 s in the doc
+    big = np.flatnonzero(_jumps(log) > 10.0)
+    assert big.size >= 50, big.size  # 71 in the doc
+    v = np.asarray(log["v"])
+    assert np.sum(np.sign(v[big]) != np.sign(v[big + 1])) >= 0.9 * big.size  # 68 of 71

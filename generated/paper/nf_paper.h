@@ -6,9 +6,9 @@
  *
  * Provenance
  *   nfgen 0.1.0, SymPy 1.14.0
- *   template nf.h.jinja sha256:93891dfad088e39c1aae6b109e49ceb74a97e0c86886c7692bd663374e4f92ce
+ *   template nf.h.jinja sha256:f71791e02a0fbbd0b38dfbaed1431bba0f3958d2d25bae2dffcc80dd24de0610
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:46fe964a58515f14c425db23398063c90c1e81bfc5fce71ad1a0229c094f8874
+ *   derivation sha256:f32103b9d5bf1c18a6cc9e73c17f27303e3b69f9944c5b87f6b9c36402f1f7d9
  */
 #ifndef NF_PAPER_H
 #define NF_PAPER_H

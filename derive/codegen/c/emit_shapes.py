@@ -11,8 +11,9 @@ from functools import lru_cache
 
 import sympy as sp
 
-from nfgen.derive import stable, stable_shapes
+from nfgen.derive import stable, stable_lanes, stable_shapes
 from nfgen.derive.codegen.blocks import full_blocks, shape_blocks
+from nfgen.derive.codegen.c.literals import literal
 from nfgen.derive.codegen.c.printer import NfCPrinter, Precision
 from nfgen.derive.symbols import SHAPE, WORKSPACE_BOX, key_degree, polynomial_parameters
 
@@ -76,6 +77,35 @@ def _split_root(block: stable.Block) -> tuple[stable.Block | None, stable.Block,
     )
 
 
+def _tree_c(t: stable_lanes.Tree, precision: Precision) -> str:
+    """A packed column's tree as C, fully parenthesised: one rounding per node, in the
+    tree's order (render._packed_rows rounds alike)."""
+    if isinstance(t, str):
+        return t
+    if not isinstance(t, tuple):
+        return literal(precision, float(t))
+    op, a, b = t
+    return f"({_tree_c(a, precision)} {op} {_tree_c(b, precision)})"
+
+
+def _pack_lines(
+    values: tuple, src: dict, columns: tuple, printer: NfCPrinter, real: str, idx: str, sign: str
+) -> list[str]:
+    precision: Precision = "float" if real == "float" else "double"
+    """``pack``'s lines for one entry ``idx`` of a group: PACKED from the public
+    parameters (``src``; a b times ``sign``: -1 for the room), then the lane columns."""
+    lines = []
+    for s, v in zip(stable_shapes.PACKED, values, strict=True):
+        e = printer.doprint(v.xreplace(src))
+        if s == stable_shapes.PACKED[-1] and sign == "-1":
+            e = f"-({e})"
+        lines.append(f"const {real} {s.name} = {e};")
+    return lines + [
+        f"pk->FIELD_soa[{k}][{idx}] = {_tree_c(t, precision)};"
+        for k, (_, t, _) in enumerate(columns)
+    ]
+
+
 def _no_den(block: stable.Block) -> stable.Block:
     return stable.Block(block.name, block.locals, tuple(o for o in block.outputs if o[0] != "den"))
 
@@ -94,6 +124,12 @@ def printed_shape_blocks(precision: Precision, keys: tuple[str, ...], workspace:
     blocks = shape_blocks(keys, workspace)
     out: dict = {"groups": {}, "workspace_box": None}
     s_targets = {n: f"const {real} s_{n}" for n in names}
+    # A lane block's log-derivative terms go straight into the lane's partial sums.
+    lane_targets = {n: f"const {real} s_{n}" for n in ("f", "den", "sigma")}
+    lane_targets |= {
+        n: f"l_{s}[l] +="
+        for n, s in zip(stable_lanes.LANE_NAMES[2:], stable.SUM_NAMES, strict=True)
+    }
     for key in keys:
         if key.startswith("polynomial"):  # plain values p_*, refined in C if ill-conditioned
             block = blocks[key]
@@ -112,14 +148,16 @@ def printed_shape_blocks(precision: Precision, keys: tuple[str, ...], workspace:
                 "soa_width": len(syms),
             }
             continue
-        # Ellipses and boxes: the fast block (stable_shapes.fast_block), from the public
-        # struct in the exact passes and from the packed arrays in the lanes.
+        # Ellipses and boxes: the fast block (stable_shapes.fast_block) from the public
+        # struct in the exact passes; in the lanes stable_lanes.lane_block, which reads its
+        # packed columns (stable_lanes.lane_columns, computed by pack from PACKED).
         block = stable_shapes.fast_block(key, "obstacle", bits, scalar=True)
         src = {s: f"prm->FIELD[IDX][{i}]" for i, s in enumerate(SHAPE)}
-        soa = {s: f"pk->FIELD_soa[{i}][IDX]" for i, s in enumerate(stable_shapes.PACKED)}
-        pack_src = {s: f"prm->FIELD[i][{i}]" for i, s in enumerate(SHAPE)}
-        pack_vals = stable_shapes.packed_values()
-        lanes1, lanes2, exports = _split_root(stable_shapes.fast_block(key, "obstacle", bits))
+        pack_src = {s: sp.Symbol(f"prm->FIELD[i][{i}]") for i, s in enumerate(SHAPE)}
+        lane = stable_lanes.lane_block(key, bits)
+        columns = stable_lanes.lane_columns(key, bits)
+        soa = {c: f"pk->FIELD_soa[{i}][IDX]" for i, (c, _, _) in enumerate(columns)}
+        lanes1, lanes2, exports = _split_root(lane)
         out["groups"][key] = {
             "p1": print_block(block, printer, "s", s_targets, real),
             "p2": print_block(_no_den(block), printer, "s", s_targets, real),
@@ -128,28 +166,34 @@ def printed_shape_blocks(precision: Precision, keys: tuple[str, ...], workspace:
             if lanes1 is None
             else _unpack(lanes1, soa, real) + print_block(lanes1, printer, "s", {}, real),
             "lanes2_unpack": _unpack(lanes2, soa, real),
-            "lanes2": print_block(lanes2, printer, "s", s_targets, real),
+            "lanes2": print_block(lanes2, printer, "s", lane_targets, real),
             "exports": exports,
-            "pad": [0, 0, 0, 0, 0, 0, -1],
-            "pack": [
-                f"pk->FIELD_soa[{i}][i] = "
-                + printer.doprint(v.xreplace({s: sp.Symbol(pack_src[s]) for s in SHAPE}))
-                + ";"
-                for i, v in enumerate(pack_vals)
-            ],
-            "soa_width": len(pack_vals),
+            "sigma_floor": stable_lanes.SIGMA_FLOOR
+            if any(n == "sigma" for n, _ in lane.outputs)
+            else None,
+            "columns": [t for _, t, _ in columns],
+            "pad": [v for _, _, v in columns],
+            "pack": _pack_lines(
+                stable_shapes.packed_values(), pack_src, columns, printer, real, "i", "1"
+            ),
+            "soa_width": len(columns),
+            "soa_doc": ", ".join(c.name for c, _, _ in columns),
         }
     if workspace != "circle":
         block = stable_shapes.fast_block(workspace, "workspace", bits, scalar=True)
         src = {WORKSPACE_BOX[0]: "prm->workspace[0]", WORKSPACE_BOX[1]: "prm->workspace[1]"}
         src |= {s: f"prm->workspace_box[{i}]" for i, s in enumerate(WORKSPACE_BOX[2:])}
-        # The room's stable_shapes.PACKED values, a b negated: in a box group's lanes its
-        # factor a b (t - 1) is then beta_0 = a b (1 - t), with the same den.
-        ws_vals = stable_shapes.packed_values("workspace")
-        ws_pack = [
-            printer.doprint(v.xreplace({s: sp.Symbol(src[s]) for s in src})) for v in ws_vals
-        ]
-        ws_pack[-1] = f"-({ws_pack[-1]})"
+        # The room's lane columns, from its PACKED values with a b negated: in a box
+        # group's lanes its factor a b (t - 1) is then beta_0 = a b (1 - t), same den.
+        ws_pack = _pack_lines(
+            stable_shapes.packed_values("workspace"),
+            {s: sp.Symbol(src[s]) for s in src},
+            stable_lanes.lane_columns(workspace, bits),
+            printer,
+            real,
+            "COUNT",
+            "-1",
+        )
         out["workspace_box"] = {
             "pack": ws_pack,
             "p1": print_block(block, printer, "w", {n: f"const {real} w_{n}" for n in names}, real),
@@ -158,6 +202,14 @@ def printed_shape_blocks(precision: Precision, keys: tuple[str, ...], workspace:
             ),
             "unpack": _packed_unpack(block, printer, src, "workspace", real),
         }
+    # The exponent-bit starts of the plain roots the lanes use (stable_lanes.root_start;
+    # the room is in lanes only beside a box group of its exponent: keys hold its kind).
+    kinds = {k for k in keys if k.startswith("box")}
+    out["root_starts"] = [
+        (p, f"0x{stable_lanes.root_start_constant(p):x}u", stable_lanes.ROOT_START_SHIFT[p])
+        for p in sorted({key_degree(k) for k in kinds})
+        if (bits, p) in stable_lanes.ROOT_STEPS
+    ]
     full = full_blocks()
     fold = print_block(
         full["fold_full"], printer, "c", {n: n + " +=" for n in stable.SUM_NAMES}, real

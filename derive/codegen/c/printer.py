@@ -116,6 +116,10 @@ class NfCPrinter(C99CodePrinter):
         # A helper of the generated source (see nfgen.derive.stable.circle).
         return f"nf_circle({', '.join(self._print(a) for a in expr.args)})"
 
+    def _print_root_start(self, expr: sp.Function) -> str:
+        # A helper of the generated source (nfgen.derive.stable_lanes.root_start).
+        return f"nf_root_start{int(expr.args[1])}({self._print(expr.args[0])})"
+
     def _print_Max(self, expr: sp.Max) -> str:
         # A ternary, not fmax(): inlined, and the arguments are finite (inputs are checked).
         return self._extremum(expr, ">")

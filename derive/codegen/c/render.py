@@ -32,8 +32,8 @@ from nfgen.world import (
 FACTOR_NAMES = ("f", "f_x", "f_y", "f_xx", "f_xy", "f_yy")
 
 _TEMPLATE_DIR = "templates"
-#: Arrays of an ellipse or box group in the packed struct: len(stable_shapes.PACKED).
-PACKED_WIDTH = 7
+#: stable_shapes.PACKED's names: the per-obstacle values ``pack`` computes first.
+PACKED_NAMES = ("j_x", "j_y", "j_ux", "j_uy", "j_vx", "j_vy", "j_ab")
 
 #: The vectorised obstacle loop: independent partial sums per lane, as many lanes as a
 #: 32-byte vector holds (AVX2; two 16-byte SSE2 or NEON vectors); the compiler turns the
@@ -143,36 +143,60 @@ def lane_count(world: World, group: layout.Group) -> int:
 def packed_shape_arrays(world: World, precision: Precision) -> list[tuple[str, int, int]]:
     """The shape groups' arrays of the packed struct after obstacle_r, in order:
     (field, rows, padded length) (the ctypes mirror, benchmarks/packed.py)."""
-    out = []
-    for g in layout.groups(world):
-        rows = g.width if g.key.startswith("polynomial") else PACKED_WIDTH
-        out.append((f"{g.field}_soa", rows, padded_count(lane_count(world, g), precision)))
-    return out
+    from nfgen.derive.codegen.c.emit_shapes import printed_shape_blocks
+
+    groups = layout.groups(world)
+    ws_key = "circle" if world.workspace.kind == "circle" else f"box{world.workspace.exponent}"
+    shapes = printed_shape_blocks(precision, tuple(g.key for g in groups), ws_key)
+    return [
+        (
+            f"{g.field}_soa",
+            shapes["groups"][g.key]["soa_width"],
+            padded_count(lane_count(world, g), precision),
+        )
+        for g in groups
+    ]
 
 
 def _packed_rows(
     group: layout.Group, rows: list, precision: Precision, shapes: dict, room: list | None = None
 ) -> list[list[float]]:
     """A group's arrays in the packed struct (packed_default): the transposed
-    coefficients of a polynomial; an ellipse's or box's stable_shapes.PACKED values,
-    rounded as ``pack`` computes them in this precision (c/a, s/a, -s/b, c/b, a b: one
+    coefficients of a polynomial; an ellipse's or box's lane columns
+    (stable_lanes.lane_columns), rounded as ``pack`` computes them in this precision:
+    PACKED (c/a, s/a, -s/b, c/b, a b), then each column's tree, one rounding per node (one
     operation on two floats, computed in double and rounded once more to float, is
-    correctly rounded); ``room``: the box room's (cx, cy, c, s, a, b), after the
-    obstacles with a b negated (room_lane_key)."""
+    correctly rounded); ``room``: the box room's (cx, cy, c, s, a, b), after the obstacles
+    with a b negated (room_lane_key)."""
 
     def rnd(v: float) -> float:
         return struct.unpack("f", struct.pack("f", v))[0] if precision == "float" else v
 
+    sg = shapes["groups"][group.key]
+
     def packed(cx, cy, c, s, a, b, sign: float = 1.0) -> list[float]:
-        return [cx, cy, rnd(c / a), rnd(s / a), rnd(-s / b), rnd(c / b), sign * rnd(a * b)]
+        vals = (cx, cy, rnd(c / a), rnd(s / a), rnd(-s / b), rnd(c / b), sign * rnd(a * b))
+        env = dict(zip(PACKED_NAMES, vals, strict=True))
+        return [_tree_value(t, env, rnd) for t in sg["columns"]]
 
     q = [[rnd(float(v)) for v in row] for row in rows]
     cols = q if group.key.startswith("polynomial") else [packed(*r) for r in q]
     if room is not None:
         cols.append(packed(*(rnd(float(v)) for v in room), sign=-1.0))
-    pad = [float(v) for v in shapes["groups"][group.key]["pad"]]
+    pad = [float(v) for v in sg["pad"]]
     cols += [pad] * (padded_count(len(cols), precision) - len(cols))
     return [list(col) for col in zip(*cols, strict=True)]
+
+
+def _tree_value(t, env: dict[str, float], rnd) -> float:
+    """A packed column's tree (stable_lanes.Tree) with ``rnd`` after every operation."""
+    if isinstance(t, str):
+        return env[t]
+    if not isinstance(t, tuple | list):
+        return float(t)
+    op, a, b = t
+    va, vb = _tree_value(a, env, rnd), _tree_value(b, env, rnd)
+    return rnd(va + vb if op == "+" else va - vb if op == "-" else va * vb)
 
 
 def render_c(
