@@ -5,7 +5,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.c.jinja sha256:391a1ad7094936aa5104fea66e1821489c6f49ea559a2df13161257c419c36dd
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:f32103b9d5bf1c18a6cc9e73c17f27303e3b69f9944c5b87f6b9c36402f1f7d9
+ *   derivation sha256:a147d5ae57f7a21a37216ca808e0aba213ed2e0e7cfa905a8a30f35e6a5d4f5b
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power
@@ -312,6 +312,7 @@ static NF_NOINLINE int nf_obstacle_lanes(const float *o_x, const float *o_y,
      * made gcc split the step into half-width vectors). */
     {
         static const float keep[NF_LANES] = { 1.0f, 1.0f, 1.0f, 1.0f, 0.0f, 0.0f, 0.0f, 0.0f };
+        static const float drop[NF_LANES] = { 0.0f, 0.0f, 0.0f, 0.0f, 1.0f, 1.0f, 1.0f, 1.0f };
         for (l = 0; l < NF_LANES; ++l) {
                 const int j = NF_FULL + l;
                 const float p_x = o_x[j];
@@ -327,14 +328,17 @@ static NF_NOINLINE int nf_obstacle_lanes(const float *o_x, const float *o_y,
                 const float o_f_xx = 2.0f;
                 const float o_f_yy = 2.0f;
                 const float o_den = o0 + o1;
-                /* Lanes with keep[l] = 0 read the padding: factor 1, no derivatives, no
-                 * flag (selections only, so that the step stays one vector step). */
-                const float m_den = keep[l] != 0.0f ? o_den : 0.0f;
-                const float m_f = keep[l] != 0.0f ? o_f : 1.0f;
-                const float m_f_x = keep[l] != 0.0f ? o_f_x : 0.0f;
-                const float m_f_y = keep[l] != 0.0f ? o_f_y : 0.0f;
-                const float m_f_xx = keep[l] != 0.0f ? o_f_xx : 0.0f;
-                const float m_f_yy = keep[l] != 0.0f ? o_f_yy : 0.0f;
+                /* Lanes with keep[l] = 0 read the padding (a circle of radius 0 at the
+                 * origin): factor 0 o_f + 1 = 1, derivatives 0 o = 0 exactly, no flag. By
+                 * products, not selections, which gcc left as branches (a scalar step,
+                 * ~25 ns); o_* are sums of products, finite at a finite pose (an overflow
+                 * makes NaN, which flags the pose to the exact pass). */
+                const float m_den = keep[l] * o_den;
+                const float m_f = keep[l] * o_f + drop[l];
+                const float m_f_x = keep[l] * o_f_x;
+                const float m_f_y = keep[l] * o_f_y;
+                const float m_f_xx = keep[l] * o_f_xx;
+                const float m_f_yy = keep[l] * o_f_yy;
                 l_flag[l] += m_f >= NF_NEAR * m_den ? 0.0f : 1.0f;
                 {
                     const float f = m_f;
