@@ -15,13 +15,15 @@ sys.path.insert(0, str(Path(__file__).parent))
 from shape_sampling import float32_world, sample
 from shape_worlds import mixed_box_world, mixed_world
 
+from nfgen.api import load_world
 from nfgen.benchmarks.packed import PackedEval
 from nfgen.derive import reference
 from nfgen.derive.codegen.casadi.emit import casadi_functions
 from nfgen.runtime.bindings import NfLibrary
-from nfgen.world import free_space_violation, parse_world
+from nfgen.world import default_world, free_space_violation, parse_world
 
 DATA = Path(__file__).parent / "data"
+ROOM = Path(__file__).parents[1] / "nfgen" / "worlds" / "room.toml"
 
 
 def _rel(a, b) -> float:
@@ -67,6 +69,13 @@ def measure(world, count: int) -> list:
     return worst
 
 
+def _bench_mixed():
+    from nfgen.benchmarks.bench import bench_world
+    from nfgen.benchmarks.mixed import mixed_world as bench_mixed
+
+    return bench_mixed(bench_world(default_world(), 64))
+
+
 def main() -> None:
     count = int(sys.argv[1]) if len(sys.argv) > 1 else 300
     worlds = [
@@ -77,6 +86,8 @@ def main() -> None:
         ),
         ("shape_worlds.mixed_world", mixed_world()),
         ("shape_worlds.mixed_box_world", mixed_box_world()),
+        ("nfgen/worlds/room.toml (bundled)", load_world(ROOM)),
+        ("the bench's mixed world (benchmarks/mixed.py)", _bench_mixed()),
     ]
     print(
         "| world | N | κ | poses | double ∇V | double H | float ∇V | CasADi ∇V | CasADi H "
