@@ -192,3 +192,41 @@ def test_eval_packed_decides_as_eval_with_half_axes_params_check_refuses(
     codes = [(lib.evaluate(q, p)[0], packed.evaluate(q, p)[0]) for q in pts]
     assert all(a == b or {a, b} <= {0, 4} for a, b in codes), codes
     assert any(a == 3 for a, _ in codes)  # the cases reach the outside verdict
+
+
+def _room_free_centre():
+    """The bundled room with its room's centre moved to (-0.5, 0), which is free (the
+    table's centre sits at the bundled room's)."""
+    import dataclasses
+
+    room = room_world()
+    ws = dataclasses.replace(room.workspace, center=(-0.5, 0.0))
+    return dataclasses.replace(room, name="room_free_centre", workspace=ws)
+
+
+@pytest.mark.parametrize("world_key", ["bench_mixed", "room_free_centre"])
+def test_eval_packed_agrees_with_eval_at_and_near_the_room_centre(world_key) -> None:
+    """The plain root's flagged ball (stable_lanes.SIGMA_FLOOR: sigma < 2^-500 within
+    2^-125 (p = 2), 2^-62 (p = 4) half-axes of the room's centre) and just outside it:
+    eval_packed (the lanes, or the exact pass where flagged) gives eval's code and values,
+    finite, from the centre itself to 1e-3 off it."""
+    world = _room_free_centre() if world_key == "room_free_centre" else WORLDS[world_key]()
+    assert world.workspace.kind == "box" and render.room_lane_key(world) is not None
+    lib = NfLibrary(world, "double")
+    packed = PackedEval(lib)
+    cx, cy = world.workspace.center
+    done = 0
+    for d in (0.0, 1e-60, 1e-45, 1e-39, 1e-30, 1e-19, 1e-12, 1e-3):
+        for q in ((cx + d, cy, 0.4), (cx, cy - d, 0.4), (cx + d, cy + 0.7 * d, 0.4)):
+            code_s, out_s = lib.evaluate(q)
+            code, out = packed.evaluate(q)
+            assert code == code_s, q
+            if code != 0:
+                continue
+            done += 1
+            g, gs = np.array(out["grad"]), np.array(out_s["grad"])
+            assert np.all(np.isfinite(g)) and np.all(np.isfinite(out["hess"])), q
+            assert np.linalg.norm(g - gs) <= 1e-11 * np.linalg.norm(gs), q
+            h, hs = np.array(out["hess"]), np.array(out_s["hess"])
+            assert np.linalg.norm(h - hs) <= 1e-9 * np.linalg.norm(hs), q
+    assert done == 24, done  # the centre is in the free space of both worlds
