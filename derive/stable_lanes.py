@@ -53,14 +53,14 @@ BOX_COLUMNS = PACKED + tuple(
     sp.Symbol(n, real=True) for n in ("p_uxx", "p_uxy", "p_uyy", "p_vxx", "p_vxy", "p_vyy")
 )
 
-#: Plain-variable roots: (bits, p) -> Newton steps from root_start (3.5 % -> below 2^-60).
+#: Plain-variable roots: (bits, p) -> Newton steps from root_start (3.5 % -> below 2^-57).
 ROOT_STEPS = {(53, 2): 4, (53, 4): 4}
 #: The plain root's least sigma (module doc): sigma^(1/p - 2) stays below 2^1000 for p <= 4.
 SIGMA_FLOOR = 2.0**-500
 #: The plain boxes' padding columns: 1, 2 in the padding, 0, 1 for every entry else.
 PAD_COLUMNS = (sp.Symbol("o_pi", real=True), sp.Symbol("o_one", real=True))
 #: root_start's offset mu in K_p = (1 + 1/p)(1023 - mu) 2^52, by a search over mu for the
-#: least largest error (tests/test_shape_lanes.py checks the 3.5 % over 2^-1000 .. 2^1000).
+#: least largest error (tests/test_shape_lanes.py checks the 3.5 % over SIGMA_FLOOR .. 2^1000).
 ROOT_START_MU = {2: 0.0448, 4: 0.0477}
 #: bits(sigma) / p as a shift: log2(p).
 ROOT_START_SHIFT = {2: 1, 4: 2}

@@ -89,15 +89,21 @@ def _tree_c(t: stable_lanes.Tree, precision: Precision) -> str:
 
 
 def _pack_lines(
-    values: tuple, src: dict, columns: tuple, printer: NfCPrinter, real: str, idx: str, sign: str
+    values: tuple,
+    src: dict,
+    columns: tuple,
+    printer: NfCPrinter,
+    real: str,
+    idx: str,
+    negate_ab: bool = False,
 ) -> list[str]:
-    precision: Precision = "float" if real == "float" else "double"
     """``pack``'s lines for one entry ``idx`` of a group: PACKED from the public
-    parameters (``src``; a b times ``sign``: -1 for the room), then the lane columns."""
+    parameters (``src``; a b negated for the room), then the lane columns."""
+    precision: Precision = "float" if real == "float" else "double"
     lines = []
     for s, v in zip(stable_shapes.PACKED, values, strict=True):
         e = printer.doprint(v.xreplace(src))
-        if s == stable_shapes.PACKED[-1] and sign == "-1":
+        if s == stable_shapes.PACKED[-1] and negate_ab:
             e = f"-({e})"
         lines.append(f"const {real} {s.name} = {e};")
     return lines + [
@@ -174,7 +180,7 @@ def printed_shape_blocks(precision: Precision, keys: tuple[str, ...], workspace:
             "columns": [t for _, t, _ in columns],
             "pad": [v for _, _, v in columns],
             "pack": _pack_lines(
-                stable_shapes.packed_values(), pack_src, columns, printer, real, "i", "1"
+                stable_shapes.packed_values(), pack_src, columns, printer, real, "i"
             ),
             "soa_width": len(columns),
             "soa_doc": ", ".join(c.name for c, _, _ in columns),
@@ -192,7 +198,7 @@ def printed_shape_blocks(precision: Precision, keys: tuple[str, ...], workspace:
             printer,
             real,
             "COUNT",
-            "-1",
+            negate_ab=True,
         )
         out["workspace_box"] = {
             "pack": ws_pack,

@@ -142,7 +142,9 @@ def lane_count(world: World, group: layout.Group) -> int:
 
 def packed_shape_arrays(world: World, precision: Precision) -> list[tuple[str, int, int]]:
     """The shape groups' arrays of the packed struct after obstacle_r, in order:
-    (field, rows, padded length) (the ctypes mirror, benchmarks/packed.py)."""
+    (field, rows, padded length) (the ctypes mirror, benchmarks/packed.py). The rows
+    come from the printed shape blocks (SymPy, imported here only: render_c does the same
+    for shaped worlds)."""
     from nfgen.derive.codegen.c.emit_shapes import printed_shape_blocks
 
     groups = layout.groups(world)
