@@ -38,7 +38,7 @@ from functools import lru_cache
 import sympy as sp
 
 from nfgen.derive.stable import Block, _local
-from nfgen.derive.stable_shapes import PACKED, inverse_root
+from nfgen.derive.stable_shapes import PACKED, aliased, inverse_root, scaled_uv
 from nfgen.derive.symbols import key_degree, x, y
 
 #: A lane block's outputs, in the template's order.
@@ -208,21 +208,9 @@ def _box(p: int, bits: int) -> Block:
         locs += [(isig, yk**p), (r, yk ** (p - 1)), (tt, sig * r), (au, qu * u), (av, qv * v)]
         scale, curv = 2 * r, 4 * (p - 1) * r * isig
     else:  # fast_block's scaled variables: U = u / m, sigma in [1, 2], t = m^2 sigma^(1/p)
-        m, m0, m1, rm, uu, vv, u2, v2 = (
-            _local(n) for n in ("m", "m_0", "m_1", "r_m", "U", "V", "U2", "V2")
-        )
+        m, uu, vv = _local("m"), _local("U"), _local("V")
         locs += [
-            (m, sp.Max(sp.Abs(u), sp.Abs(v))),
-            (m0, sp.Piecewise((sp.Integer(0), m > 0), (sp.Integer(1), True))),
-            (m1, m + m0),
-            (rm, 1 / m1),
-            (uu, u * rm + m0),
-            (vv, v * rm),
-            (u2, uu**2),
-            (v2, vv**2),
-            (qu, u2 ** (p - 1)),
-            (qv, v2 ** (p - 1)),
-            (sig, qu * u2 + qv * v2),
+            *scaled_uv(u, v, p),
             *inverse_root(sig, p, bits, yk),
             (isig, yk**p),
             (r, yk ** (p - 1)),
@@ -259,21 +247,10 @@ def _box(p: int, bits: int) -> Block:
     named = list(zip(LANE_NAMES, outs, strict=True))
     if _plain(p, bits):
         named.append(("sigma", sig))  # flagged below SIGMA_FLOOR (module doc)
-    kept, alias = _aliased(locs)
-    return Block(f"lane_box{p}_{bits}", kept, tuple((n, o.xreplace(alias)) for n, o in named))
-
-
-def _aliased(locs: list) -> tuple[tuple, dict]:
-    """Locals that are a bare symbol (y^(p - 1) for p = 2) substituted, not printed."""
-    alias: dict[sp.Symbol, sp.Expr] = {}
-    kept = []
-    for sym, e in locs:
-        e = e.xreplace(alias)
-        if isinstance(e, sp.Symbol):
-            alias[sym] = e
-        else:
-            kept.append((sym, e))
-    return tuple(kept), alias
+    kept, alias = aliased(locs)
+    return Block(
+        f"lane_box{p}_{bits}", tuple(kept), tuple((n, o.xreplace(alias)) for n, o in named)
+    )
 
 
 @lru_cache(maxsize=32)

@@ -208,6 +208,45 @@ def inverse_root(sigma: sp.Symbol, p: int, bits: int, out: sp.Symbol):
     return locs
 
 
+def scaled_uv(u: sp.Symbol, v: sp.Symbol, p: int) -> list[tuple[sp.Symbol, sp.Expr]]:
+    """A box's scaled variables as locals m, m_0, m_1, r_m, U, V, U2, V2, Q_u, Q_v, sigma:
+    m = max(|u|, |v|), U = u / m, V = v / m, Q = U^(2p - 2), sigma = U^2p + V^2p in [1, 2]
+    (fast_block and stable_lanes' scaled path)."""
+    m, m0, m1, rm, uu, vv, u2, v2, qu, qv, sig = (
+        _local(n) for n in ("m", "m_0", "m_1", "r_m", "U", "V", "U2", "V2", "Q_u", "Q_v", "sigma")
+    )
+    return [
+        (m, sp.Max(sp.Abs(u), sp.Abs(v))),
+        # At the centre (m = 0, so u = v = 0) U = 1, V = 0 as in box_block, by adding
+        # m_0 = [m = 0]: the one selection is between constants, and 1/m_1 is never
+        # 1/0, so that the lanes stay branch-free under the default -ftrapping-math.
+        (m0, sp.Piecewise((sp.Integer(0), m > 0), (sp.Integer(1), True))),
+        (m1, m + m0),
+        (rm, 1 / m1),
+        (uu, u * rm + m0),
+        (vv, v * rm),
+        (u2, uu**2),
+        (v2, vv**2),
+        (qu, u2 ** (p - 1)),  # U^(2p - 2)
+        (qv, v2 ** (p - 1)),
+        (sig, qu * u2 + qv * v2),
+    ]
+
+
+def aliased(locs: list) -> tuple[list, dict]:
+    """Locals that are a bare symbol (y^(p - 1) for p = 2) substituted, not printed: the
+    kept locals and the substitution, for the outputs."""
+    alias: dict[sp.Symbol, sp.Expr] = {}
+    kept = []
+    for sym, e in locs:
+        e = e.xreplace(alias)
+        if isinstance(e, sp.Symbol):
+            alias[sym] = e
+        else:
+            kept.append((sym, e))
+    return kept, alias
+
+
 def fast_block(key: str, role: str = "obstacle", bits: int = 53, scalar: bool = False) -> Block:
     """The factor of an ellipse or box (of the box workspace for role "workspace") in
     PACKED: the same f, ..., f_yy, den as :func:`shape_block`, written for speed.
@@ -235,30 +274,11 @@ def fast_block(key: str, role: str = "obstacle", bits: int = 53, scalar: bool = 
     if p == 1:
         t, tu, tv, tuu, tuv, tvv = u**2 + v**2, 2 * u, 2 * v, sp.Integer(2), 0, sp.Integer(2)
     else:
-        m, rm, uu, vv = _local("m"), _local("r_m"), _local("U"), _local("V")
-        u2, v2, qu, qv = _local("U2"), _local("V2"), _local("Q_u"), _local("Q_v")
+        m, uu, vv, qu, qv = (_local(n) for n in ("m", "U", "V", "Q_u", "Q_v"))
         sig, isig, rt, r = _local("sigma"), _local("i_sigma"), _local("rt"), _local("r")
         yk = _local("y_r")
         au, av, tt = _local("A_u"), _local("A_v"), _local("t")
-        m0, m1 = _local("m_0"), _local("m_1")
-        locs += [
-            (m, sp.Max(sp.Abs(u), sp.Abs(v))),
-            # At the centre (m = 0, so u = v = 0) U = 1, V = 0 as in box_block, by adding
-            # m_0 = [m = 0]: the one selection is between constants, and 1/m_1 is never
-            # 1/0, so that the lanes stay branch-free under the default -ftrapping-math.
-            (m0, sp.Piecewise((sp.Integer(0), m > 0), (sp.Integer(1), True))),
-            (m1, m + m0),
-            (rm, 1 / m1),
-            (uu, u * rm + m0),
-            (vv, v * rm),
-            (u2, uu**2),
-            (v2, vv**2),
-        ]
-        locs += [
-            (qu, u2 ** (p - 1)),  # U^(2p - 2)
-            (qv, v2 ** (p - 1)),
-            (sig, qu * u2 + qv * v2),
-        ]
+        locs += scaled_uv(u, v, p)
         if scalar and p in (2, 4, 8):  # square roots: a shorter chain than Newton's
             locs += [(rt, sig ** sp.Rational(1, p)), (isig, 1 / sig), (r, rt * isig)]
         else:
@@ -287,16 +307,7 @@ def fast_block(key: str, role: str = "obstacle", bits: int = 53, scalar: bool = 
     fyy = k * (juy**2 * tuu + 2 * juy * jvy * tuv + jvy**2 * tvv)
     den = sp.Abs(ab) * (t + 1)  # >= 0: see ellipse_block
     outs = (*zip(FACTOR_NAMES, (f, fx, fy, fxx, fxy, fyy), strict=True), ("den", den))
-    # A local that is a bare symbol (y^(p - 1) for p = 2) is substituted, not printed.
-    alias: dict[sp.Symbol, sp.Expr] = {}
-    kept = []
-    for sym, e in locs:
-        e = e.xreplace(alias)
-        if isinstance(e, sp.Symbol):
-            alias[sym] = e
-        else:
-            kept.append((sym, e))
-    locs = kept
+    locs, alias = aliased(locs)
     outs = tuple((n, e.xreplace(alias)) for n, e in outs)
     name = f"fast_{key}" if role == "obstacle" else f"fast_workspace_{key}"
     name += f"_{bits}" + ("_scalar" if scalar else "")

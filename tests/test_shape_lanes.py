@@ -13,6 +13,7 @@ import mpmath as mp
 import numpy as np
 import pytest
 import sympy as sp
+from mp_blocks import mp_evaluator
 
 from nfgen.derive import stable_lanes, stable_shapes
 from nfgen.derive.stable_lanes import (
@@ -24,24 +25,15 @@ from nfgen.derive.stable_lanes import (
 )
 from nfgen.derive.symbols import x, y
 
+#: lambdify's modules: root_start as the C helper computes it (its bits), then mpmath.
+MODULES = (
+    {"root_start": lambda s, p: mp.mpf(stable_lanes.root_start_value(float(s), int(p)))},
+    "mpmath",
+)
+
 
 def _evaluator(block, args: list, pre: tuple):
-    """Outputs at 50 digits, locals one at a time (root_start: the C helper's bits)."""
-    mods = [{"root_start": lambda s, p: mp.mpf(stable_lanes.root_start_value(float(s), int(p)))},
-            "mpmath"]  # fmt: skip
-    steps, known = [], list(args)
-    for sym, e in (*pre, *block.locals):
-        steps.append(sp.lambdify(known, e, mods))
-        known.append(sym)
-    outs = {n: sp.lambdify(known, e, mods) for n, e in block.outputs}
-
-    def run(*vals) -> dict:
-        env = list(vals)
-        for fn in steps:
-            env.append(fn(*env))
-        return {n: fn(*env) for n, fn in outs.items()}
-
-    return run
+    return mp_evaluator(block, args, pre, MODULES)
 
 
 def _reference(key: str, role: str):

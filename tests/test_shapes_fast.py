@@ -13,6 +13,7 @@ import mpmath as mp
 import numpy as np
 import pytest
 import sympy as sp
+from mp_blocks import mp_evaluator
 from shape_sampling import float32_world, sample
 from shape_worlds import mixed_box_world
 from shaped_worlds import room_world
@@ -48,31 +49,12 @@ def test_the_inverse_root_converges_to_below_the_precision_on_1_2(p, bits) -> No
     assert worst < mp.mpf(2) ** -(bits + 4), float(worst)
 
 
-def _mp_evaluator(block: stable_shapes.Block, args: list, pre: tuple = ()):
-    """The block's outputs at 50 digits, its locals evaluated one after the other (each
-    lambdified alone): lambdify of the expanded outputs printed the shared locals once per
-    use and took ~20 s per box."""
-    steps, known = [], list(args)
-    for sym, e in (*pre, *block.locals):
-        steps.append(sp.lambdify(known, e, "mpmath"))
-        known.append(sym)
-    outs = {n: sp.lambdify(known, e, "mpmath") for n, e in block.outputs}
-
-    def run(*vals) -> dict:
-        env = list(vals)
-        for fn in steps:
-            env.append(fn(*env))
-        return {n: fn(*env) for n, fn in outs.items()}
-
-    return run
-
-
 def _fast_vs_shape(key: str, role: str, trials: int, scalar: bool = False) -> float:
     params = stable_shapes._params(role)
     args = [*params, x, y]
     packed = tuple(zip(PACKED, stable_shapes.packed_values(role), strict=True))
-    f_fast = _mp_evaluator(fast_block(key, role, 53, scalar), args, packed)
-    f_ref = _mp_evaluator(stable_shapes.shape_block(key, role), args)
+    f_fast = mp_evaluator(fast_block(key, role, 53, scalar), args, packed)
+    f_ref = mp_evaluator(stable_shapes.shape_block(key, role), args)
     rng = random.Random(5)
     mp.mp.dps = 50
     worst = 0.0
