@@ -87,7 +87,6 @@ def test_fast_block_equals_shape_block_to_the_inverse_roots_error(key, role, sca
 
 
 def test_packed_width_and_padding() -> None:
-    assert tuple(s.name for s in PACKED) == render.PACKED_NAMES
     assert [render.padded_count(n, "double") for n in (1, 4, 5, 13)] == [4, 4, 8, 16]
     assert [render.padded_count(n, "float") for n in (1, 8, 9)] == [8, 8, 16]
 

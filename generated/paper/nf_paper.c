@@ -5,7 +5,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.c.jinja sha256:391a1ad7094936aa5104fea66e1821489c6f49ea559a2df13161257c419c36dd
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:0a9c97708a763e6e2d5fb95e02650220cd3d3b0e8a5583e760d80dd46d815d69
+ *   derivation sha256:33a001639e69987768a15e39749caee761dd9c3f2ddedd6ca437ec076c8971cb
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power

@@ -5,7 +5,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.c.jinja sha256:391a1ad7094936aa5104fea66e1821489c6f49ea559a2df13161257c419c36dd
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:0a9c97708a763e6e2d5fb95e02650220cd3d3b0e8a5583e760d80dd46d815d69
+ *   derivation sha256:33a001639e69987768a15e39749caee761dd9c3f2ddedd6ca437ec076c8971cb
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power
@@ -312,7 +312,6 @@ static NF_NOINLINE int nf_obstacle_lanes(const float *o_x, const float *o_y,
      * made gcc split the step into half-width vectors). */
     {
         static const float keep[NF_LANES] = { 1.0f, 1.0f, 1.0f, 1.0f, 0.0f, 0.0f, 0.0f, 0.0f };
-        static const float drop[NF_LANES] = { 0.0f, 0.0f, 0.0f, 0.0f, 1.0f, 1.0f, 1.0f, 1.0f };
         for (l = 0; l < NF_LANES; ++l) {
                 const int j = NF_FULL + l;
                 const float p_x = o_x[j];
@@ -329,12 +328,12 @@ static NF_NOINLINE int nf_obstacle_lanes(const float *o_x, const float *o_y,
                 const float o_f_yy = 2.0f;
                 const float o_den = o0 + o1;
                 /* Lanes with keep[l] = 0 read the padding (a circle of radius 0 at the
-                 * origin): factor 0 o_f + 1 = 1, derivatives 0 o = 0 exactly, no flag. By
+                 * origin): factor 0 o_f + (1 - 0) = 1, derivatives 0 o = 0 exactly, no flag. By
                  * products, not selections, which gcc left as branches (a scalar step,
                  * ~25 ns); o_* are sums of products, finite at a finite pose (an overflow
                  * makes NaN, which flags the pose to the exact pass). */
                 const float m_den = keep[l] * o_den;
-                const float m_f = keep[l] * o_f + drop[l];
+                const float m_f = keep[l] * o_f + (1.0f - keep[l]);
                 const float m_f_x = keep[l] * o_f_x;
                 const float m_f_y = keep[l] * o_f_y;
                 const float m_f_xx = keep[l] * o_f_xx;

@@ -128,7 +128,12 @@ def printed_shape_blocks(precision: Precision, keys: tuple[str, ...], workspace:
     bits = 24 if precision == "float" else 53
     names = (*stable.FACTOR_NAMES, "den")
     blocks = shape_blocks(keys, workspace)
-    out: dict = {"groups": {}, "workspace_box": None}
+    # PACKED's names, for render's rounding of the packed defaults (it has no SymPy).
+    out: dict = {
+        "groups": {},
+        "workspace_box": None,
+        "packed_names": [s.name for s in stable_shapes.PACKED],
+    }
     s_targets = {n: f"const {real} s_{n}" for n in names}
     # A lane block's log-derivative terms go straight into the lane's partial sums.
     lane_targets = {n: f"const {real} s_{n}" for n in ("f", "den", "sigma")}

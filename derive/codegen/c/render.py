@@ -32,8 +32,6 @@ from nfgen.world import (
 FACTOR_NAMES = ("f", "f_x", "f_y", "f_xx", "f_xy", "f_yy")
 
 _TEMPLATE_DIR = "templates"
-#: stable_shapes.PACKED's names: the per-obstacle values ``pack`` computes first.
-PACKED_NAMES = ("j_x", "j_y", "j_ux", "j_uy", "j_vx", "j_vy", "j_ab")
 
 #: The vectorised obstacle loop: independent partial sums per lane, as many lanes as a
 #: 32-byte vector holds (AVX2; two 16-byte SSE2 or NEON vectors); the compiler turns the
@@ -178,7 +176,7 @@ def _packed_rows(
 
     def packed(cx, cy, c, s, a, b, sign: float = 1.0) -> list[float]:
         vals = (cx, cy, rnd(c / a), rnd(s / a), rnd(-s / b), rnd(c / b), sign * rnd(a * b))
-        env = dict(zip(PACKED_NAMES, vals, strict=True))
+        env = dict(zip(shapes["packed_names"], vals, strict=True))
         return [_tree_value(t, env, rnd) for t in sg["columns"]]
 
     q = [[rnd(float(v)) for v in row] for row in rows]
