@@ -1,6 +1,7 @@
 """Vector instructions per lane step of each obstacle kind in the bench's mixed world
 (issue #11; docs/performance.md): the generated double source compiled as nfgen's host
-libraries are (-O2 -march=native), disassembled with source lines, and the instructions
+libraries are (-O2 -march=native, and -fno-math-errno for its boxes' square roots:
+runtime/build.math_flags), disassembled with source lines, and the instructions
 of each group's loops counted (the circles' full-lane loop; each shape group from its
 comment to the next). A lane step evaluates one obstacle per lane (4 doubles on AVX2).
 Static counts: what one step issues, not a timing.
@@ -67,6 +68,7 @@ def measure(cc: str = "cc", march: str = "native") -> dict[str, dict]:
     from nfgen.benchmarks.bench import bench_world
     from nfgen.benchmarks.mixed import mixed_world
     from nfgen.runtime.bindings import generated_sources
+    from nfgen.runtime.build import math_flags
     from nfgen.world import default_world
 
     world = mixed_world(bench_world(default_world(), 64))
@@ -76,14 +78,17 @@ def measure(cc: str = "cc", march: str = "native") -> dict[str, dict]:
         for k, text in sources.items():
             Path(tmp, k).write_text(text)
         obj = Path(tmp, "lanes.o")
-        flags = ["-std=c99", "-O2", "-g", f"-march={march}", f"-I{tmp}"]
+        flags = ["-std=c99", *math_flags(sources), "-O2", "-g", f"-march={march}", f"-I{tmp}"]
         subprocess.run([cc, *flags, "-c", str(Path(tmp, name)), "-o", str(obj)], check=True)
         return count(obj, name, regions(sources[name]))
 
 
 def main() -> int:
     rows = measure(*sys.argv[1:2])
-    print("per lane step (one obstacle per lane), bench mixed world, double, -O2 -march=native")
+    print(
+        "per lane step (one obstacle per lane), bench mixed world, double, -O2 -march=native"
+        " (and the host builds' math flags)"
+    )
     print(f"{'kind':14s} {'instructions':>12s} {'arithmetic':>10s} {'div/sqrt':>8s}")
     for k, c in rows.items():
         print(f"{k:14s} {c['instructions']:12d} {c['arithmetic']:10d} {c['div_sqrt']:8d}")

@@ -10,7 +10,10 @@ packed default parameters (the circles' and the shape groups' lanes; a C loop ov
 poses, ``packed_batch.c``), on the same free-space poses, their passes interleaved.
 ``scalar`` adds the same through ``nf_eval`` (the exact scalar pass alone, as the regions'
 batch evaluator calls it), and ``float`` the float build's ``eval_packed`` (the robot's
-precision; poses rounded to float one at a time), reported beside it.
+precision; poses rounded to float one at a time), reported beside it; ``newton`` the mixed
+world built with ``-fmath-errno`` (the compilers' default; runtime/build.math_flags), whose
+boxes of exponent 2 and 4 take Newton's roots instead of square roots, and the circle world
+built with ``-fno-math-errno``, which nfgen's builds do not pass for it.
 
 ``parts`` splits the difference in the same passes, telescoping: the circle world in the
 box room, then with the ellipses, then the boxes of exponent 2, of 4 and the polynomials
@@ -77,7 +80,9 @@ def mixed_world(circles: World, upto: int = 4) -> World:
     )
 
 
-def _batch(world: World, packed: bool = True, precision: str = "double"):
+def _batch(
+    world: World, packed: bool = True, precision: str = "double", flags: tuple[str, ...] = ()
+):
     from nfgen.runtime.bindings import NfLibrary
 
     if packed:
@@ -86,7 +91,7 @@ def _batch(world: World, packed: bool = True, precision: str = "double"):
     else:
         name = "critical_batch"
         src = resources.files("nfgen.analysis").joinpath("c/critical_batch.c").read_text()
-    lib = NfLibrary(world, precision, extra_sources=((f"nfgen_{name}.c", src),))
+    lib = NfLibrary(world, precision, extra_sources=((f"nfgen_{name}.c", src),), extra_flags=flags)
     fn = getattr(lib.lib, lib.names.prefix + name)
     dptr = ctypes.POINTER(ctypes.c_double)
     fn.argtypes = [ctypes.POINTER(lib.Params), ctypes.c_int, dptr, dptr,
@@ -119,6 +124,10 @@ def measure(
         runs = {
             "circles": _batch(circles),
             "mixed": _batch(mixed),
+            # Built as with the compilers' default flags: the boxes' Newton roots; and the
+            # circles with the flag their sources do not get (it slowed their head).
+            "mixed_newton": _batch(mixed, flags=("-fmath-errno",)),
+            "circles_no_errno": _batch(circles, flags=("-fno-math-errno",)),
             "circles_scalar": _batch(circles, packed=False),
             "mixed_scalar": _batch(mixed, packed=False),
             "circles_float": _batch(circles, precision="float"),
@@ -174,6 +183,9 @@ def measure(
         "circles_ns": med["circles"],
         "mixed_ns": med["mixed"],
         "ratio": ratio,
+        "newton_mixed_ns": med["mixed_newton"],
+        "newton_ratio": med["mixed_newton"] / med["circles"],
+        "circles_no_errno_ns": med["circles_no_errno"],
         "scalar_circles_ns": med["circles_scalar"],
         "scalar_mixed_ns": med["mixed_scalar"],
         "scalar_ratio": med["mixed_scalar"] / med["circles_scalar"],
@@ -197,6 +209,13 @@ def text(row: dict) -> str:
         + f"\n  step (V, grad V, H, double C, eval_packed): circles {row['circles_ns']:.0f} ns, "
         + f"mixed {row['mixed_ns']:.0f} ns: ratio {row['ratio']:.2f} ({verdict} the target "
         + f"{row['target_ratio']:g}; median of {row['passes']} passes over {row['poses']} poses)\n"
+        + (
+            "  without -fno-math-errno (the boxes' Newton roots): mixed "
+            + f"{row['newton_mixed_ns']:.0f} ns: ratio {row['newton_ratio']:.2f}; circles "
+            + f"with it {row['circles_no_errno_ns']:.0f} ns\n"
+            if "newton_ratio" in row
+            else ""
+        )
         + (
             f"  scalar eval: circles {row['scalar_circles_ns']:.0f} ns, mixed "
             + f"{row['scalar_mixed_ns']:.0f} ns: ratio {row['scalar_ratio']:.2f}\n"

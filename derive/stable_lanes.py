@@ -26,6 +26,13 @@ written for the fewest operations per lane, with per-obstacle constants moved in
   keep fast_block's scaled variables (U = u / m, sigma in [1, 2]): float's range holds
   u^(2p) only for |u| < 2^(128 / 2p).
 
+By square roots: gcc and clang vectorise sqrt only where it need not set errno
+(-fno-math-errno, which nfgen's own builds pass; the compilers then predefine
+__NO_MATH_ERRNO__). Under that macro the plain boxes' lanes take t = sqrt(sigma) (p = 2),
+sqrt(sqrt(sigma)) (p = 4), and 1/sigma, 1/F from one division R = 1/(F sigma): fewer
+operations than the start and Newton's steps, the same outputs to rounding. Without it
+the Newton form is compiled, so a build with the default flags still vectorises.
+
 tests/test_shape_lanes.py checks every block's outputs against stable_shapes.shape_block's
 log-derivatives at 50 digits.
 """
@@ -157,7 +164,7 @@ def _ellipse() -> Block:
     return Block("lane_ellipse", locs, tuple(zip(LANE_NAMES, outs, strict=True)))
 
 
-def _box(p: int, bits: int) -> Block:
+def _box(p: int, bits: int, hw_root: bool = False) -> Block:
     kx, ky, jux, juy, jvx, jvy, ab, puxx, puxy, puyy, pvxx, pvxy, pvyy = BOX_COLUMNS
     ex, ey, u, v = (_local(n) for n in ("e_x", "e_y", "u", "v"))
     names = ("Q_u", "Q_v", "sigma", "i_sigma", "r", "rt", "A_u", "A_v", "t", "F", "i_F", "G_x",
@@ -198,15 +205,27 @@ def _box(p: int, bits: int) -> Block:
         u2, v2, hs = _local("u2"), _local("v2"), _local("h_s")
         opi, one = PAD_COLUMNS
         locs += [(u2, u**2), (v2, v**2), (qu, u2 ** (p - 1)), (qv, v2 ** (p - 1)),
-                 (sig, qu * u2 + qv * v2 + opi), (hs, sig * sp.Rational(1, p))]  # fmt: skip
-        ys = [_local(f"y_{k}") for k in range(ROOT_STEPS[(bits, p)])] + [yk]
-        locs.append((ys[0], root_start(sig, p)))
-        for k in range(len(ys) - 1):
-            locs.append((ys[k + 1], ys[k] * (sp.Rational(p + 1, p) - hs * ys[k] ** p)))
+                 (sig, qu * u2 + qv * v2 + opi)]  # fmt: skip
+        if hw_root:  # t by the hardware's square roots; 1/sigma and 1/F from one division
+            tr, s1, rr = _local("t_r"), _local("s_1"), _local("RR")
+            locs += [(s1, sp.sqrt(sig)), (tr, sp.sqrt(s1))] if p == 4 else [(tr, sp.sqrt(sig))]
+            # With R = 1/(F sigma): 1/F = R sigma, 1/sigma = R F and r/F = t/(sigma F) = t R.
+            ir = _local("ir")
+            locs += [(tt, tr), (ff, tt - one), (rr, 1 / (ff * sig)), (ir, tt * rr),
+                     (isig, rr * ff)]  # fmt: skip
+        else:
+            locs.append((hs, sig * sp.Rational(1, p)))
+            ys = [_local(f"y_{k}") for k in range(ROOT_STEPS[(bits, p)])] + [yk]
+            locs.append((ys[0], root_start(sig, p)))
+            for k in range(len(ys) - 1):
+                locs.append((ys[k + 1], ys[k] * (sp.Rational(p + 1, p) - hs * ys[k] ** p)))
+            locs += [(isig, yk**p), (r, yk ** (p - 1)), (tt, sig * r)]
         # t = sigma^(1/p), grad t = 2 r G, H(t) = 2 (2p - 1) r (Q_u J_u J_u^T + Q_v J_v
         # J_v^T) - 4 (p - 1) r i_sigma G G^T, G = u^(2p-1) J_u + v^(2p-1) J_v.
-        locs += [(isig, yk**p), (r, yk ** (p - 1)), (tt, sig * r), (au, qu * u), (av, qv * v)]
+        locs += [(au, qu * u), (av, qv * v)]
         scale, curv = 2 * r, 4 * (p - 1) * r * isig
+        if hw_root:  # the same products of 1/F by r/F (the tail's i_F is 1 for them)
+            scale, curv, r, i_f = 2 * ir, 4 * (p - 1) * ir * isig, ir, sp.Integer(1)
     else:  # fast_block's scaled variables: U = u / m, sigma in [1, 2], t = m^2 sigma^(1/p)
         m, uu, vv = _local("m"), _local("U"), _local("V")
         locs += [
@@ -220,9 +239,9 @@ def _box(p: int, bits: int) -> Block:
             (tt, m**2 * rt),
         ]
         scale, curv = 2 * m * rt, 4 * (p - 1) * rt
+    if not hw_root:
+        locs += [(ff, tt - one), (i_f, 1 / ff)]
     locs += [
-        (ff, tt - one),
-        (i_f, 1 / ff),
         (gx_, au * jux + av * jvx),
         (gy_, au * juy + av * jvy),
         (gam, scale * i_f),
@@ -248,15 +267,24 @@ def _box(p: int, bits: int) -> Block:
     if _plain(p, bits):
         named.append(("sigma", sig))  # flagged below SIGMA_FLOOR (module doc)
     kept, alias = aliased(locs)
-    return Block(
-        f"lane_box{p}_{bits}", tuple(kept), tuple((n, o.xreplace(alias)) for n, o in named)
-    )
+    name = f"lane_box{p}_{bits}" + ("_sqrt" if hw_root else "")
+    return Block(name, tuple(kept), tuple((n, o.xreplace(alias)) for n, o in named))
+
+
+def has_sqrt_root(key: str, bits: int) -> bool:
+    """Whether kind ``key`` has a lane block by square roots (:func:`lane_block`'s
+    ``hw_root``): the plain-root boxes."""
+    return key != "ellipse" and _plain(key_degree(key), bits)
 
 
 @lru_cache(maxsize=32)
-def lane_block(key: str, bits: int) -> Block:
+def lane_block(key: str, bits: int, hw_root: bool = False) -> Block:
     """The lane block of an ellipse or box group (module doc); ``bits``: the precision's
-    significand (53 or 24)."""
+    significand (53 or 24). ``hw_root`` (a plain-root box only, :func:`has_sqrt_root`):
+    t by square roots instead of root_start and Newton's steps, 1/sigma and 1/F from the
+    one division 1/(F sigma) (module doc, "By square roots")."""
     if key == "ellipse":
         return _ellipse()
-    return _box(key_degree(key), bits)
+    if hw_root and not has_sqrt_root(key, bits):
+        raise ValueError(f"{key} in {bits}-bit lanes has no square-root block")
+    return _box(key_degree(key), bits, hw_root)

@@ -20,7 +20,9 @@ CLANG ?= clang-14
 SANCC ?= gcc
 WARN = -std=c99 -pedantic -Wall -Wextra -Werror -Wshadow
 FLOATWARN = -Wdouble-promotion -Wfloat-conversion
-FUZZFLAGS = -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
+# -fno-math-errno as nfgen's host builds: the libFuzzer targets take the boxes' lanes by
+# square roots (derive/stable_lanes.py), the gcc sanitizer builds below the Newton form.
+FUZZFLAGS = -g -O1 -fno-math-errno -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
 SANFLAGS = -g -O1 -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=all
 # gcc leaves float-to-int overflow out of -fsanitize=undefined; clang has it in.
 SANFLAGS += $(if $(findstring gcc,$(SANCC)),-fsanitize=float-cast-overflow,)

@@ -51,12 +51,15 @@ class NfLibrary:
 
     ``bundle`` is a directory written by ``nfgen generate`` whose C is compiled (checked
     against its manifest); None: the world's bundle in the cache (generated if missing).
+    ``extra_flags`` come last on the compiler's command line (e.g. ``-fmath-errno``: the
+    boxes' Newton roots where nfgen's builds take square roots, runtime/build.math_flags).
     """
 
     world: World
     precision: str = "double"
     extra_sources: tuple[tuple[str, str], ...] = ()
     bundle: Path | None = None
+    extra_flags: tuple[str, ...] = ()
 
     @cached_property
     def names(self) -> CNames:
@@ -76,6 +79,7 @@ class NfLibrary:
         flags = ("-O2", f'-DNF_WORLD_HEADER="{self.names.stem}.h"')
         if self.precision == "float":
             flags += FLOAT_FLAGS
+        flags += self.extra_flags
         return load(build_shared(self.sources, flags=flags, tag=self.names.stem))
 
     @cached_property

@@ -31,6 +31,17 @@ from nfgen.errors import NfgenError
 
 STRICT_FLAGS = ("-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror")
 FLOAT_FLAGS = ("-Wdouble-promotion", "-Wfloat-conversion")
+#: For sources that test __NO_MATH_ERRNO__ (the double lanes of boxes of exponent 2 and 4,
+#: derive/stable_lanes.py): sqrt need not set errno, so compilers vectorise it and those
+#: lanes take their roots by it (-25 ns in the bench's mixed world). Not for the others:
+#: it slowed the circle worlds' head by 3-6 % (docs/performance.md). It changes no value
+#: of any other code: sqrt is correctly rounded either way, no argument is negative.
+MATH_FLAGS = ("-fno-math-errno",)
+
+
+def math_flags(sources: Mapping[str, str]) -> tuple[str, ...]:
+    """MATH_FLAGS where a source selects code by ``__NO_MATH_ERRNO__``, else none."""
+    return MATH_FLAGS if any("__NO_MATH_ERRNO__" in t for t in sources.values()) else ()
 
 
 class CompileError(NfgenError):
@@ -82,10 +93,11 @@ def build_shared(
     march: str | None = None,
 ) -> Path:
     """Compile ``{file name: text}`` (``.c`` and ``.h``) into a shared library; return its
-    path. ``march``: the target instruction set (None: ``host_isa``'s, $NFGEN_MARCH or native)."""
+    path. ``march``: the target instruction set (None: ``host_isa``'s, $NFGEN_MARCH or native).
+    ``math_flags(sources)`` come before ``flags``, which can override them."""
     cc = compiler()
     isa_flags, isa_key = host_isa(cc, march)
-    all_flags = [*STRICT_FLAGS, *isa_flags, *flags, "-fPIC", "-shared"]
+    all_flags = [*STRICT_FLAGS, *math_flags(sources), *isa_flags, *flags, "-fPIC", "-shared"]
     key = hashlib.sha256()
     for part in (cc, isa_key, *all_flags, *libs):
         key.update(part.encode() + b"\0")

@@ -68,6 +68,8 @@ def test_text_states_the_ratio_and_the_target() -> None:
            "poses": 10}  # fmt: skip
     assert "ratio 1.60 (ABOVE the target 1.5" in text(row)
     assert "eval_packed" in text(row) and "scalar eval" not in text(row)
+    row |= {"newton_mixed_ns": 1700.0, "newton_ratio": 1.7, "circles_no_errno_ns": 1040.0}
+    assert "(the boxes' Newton roots): mixed 1700 ns: ratio 1.70; circles with it 1040" in text(row)
     row |= {"scalar_circles_ns": 500.0, "scalar_mixed_ns": 2000.0, "scalar_ratio": 4.0}
     assert "scalar eval: circles 500 ns, mixed 2000 ns: ratio 4.00" in text(row)
     assert "float eval_packed" not in text(row)

@@ -1,8 +1,9 @@
 """The shape lanes' blocks (derive/stable_lanes.py) against shape_block at 50 digits: the
 log-derivative terms g = grad f / f, t = H(f) / f - g g^T and f, den, for every kind the
-lanes hold, both root paths (plain u, v with the exponent-bit start; fast_block's scaled
-variables), obstacles and the box room (a b negated), the padding's exact factor 1; and the
-exponent-bit start's error bound over the whole range it is used on."""
+lanes hold, every root path (plain u, v with the exponent-bit start, or by square roots
+under __NO_MATH_ERRNO__; fast_block's scaled variables), obstacles and the box room (a b
+negated), the padding's exact factor 1; and the exponent-bit start's error bound over the
+whole range it is used on."""
 
 from __future__ import annotations
 
@@ -50,7 +51,7 @@ def _reference(key: str, role: str):
     return run
 
 
-def _lane(key: str, role: str, bits: int):
+def _lane(key: str, role: str, bits: int, hw_root: bool = False):
     """The lane block fed as pack feeds it: PACKED from the public parameters (a b negated
     for the room: its factor there is beta_0), then the lane columns from PACKED."""
     params = stable_shapes._params(role)
@@ -60,21 +61,27 @@ def _lane(key: str, role: str, bits: int):
     cols = [
         (c, tree_sympy(t)) for c, t, _ in lane_columns(key, bits) if c not in stable_shapes.PACKED
     ]
-    return _evaluator(lane_block(key, bits), [*params, x, y], (*packed, *cols))
+    block = lane_block(key, bits, hw_root)
+    return _evaluator(block, [*params, x, y], (*packed, *cols))
 
 
-CASES = [("ellipse", "obstacle", 53), ("box2", "obstacle", 53), ("box4", "obstacle", 53),
-         ("box2", "workspace", 53), ("box4", "workspace", 53), ("box3", "obstacle", 53),
-         ("box8", "obstacle", 53), ("box2", "obstacle", 24), ("box4", "workspace", 24)]  # fmt: skip
+CASES = [("ellipse", "obstacle", 53, False), ("box2", "obstacle", 53, False),
+         ("box4", "obstacle", 53, False), ("box2", "workspace", 53, False),
+         ("box4", "workspace", 53, False), ("box3", "obstacle", 53, False),
+         ("box8", "obstacle", 53, False), ("box2", "obstacle", 24, False),
+         ("box4", "workspace", 24, False), ("box2", "obstacle", 53, True),
+         ("box4", "obstacle", 53, True), ("box2", "workspace", 53, True),
+         ("box4", "workspace", 53, True)]  # fmt: skip
 
 
-@pytest.mark.parametrize(("key", "role", "bits"), CASES)
-def test_lane_block_equals_the_log_derivatives_of_shape_block(key, role, bits) -> None:
+@pytest.mark.parametrize(("key", "role", "bits", "hw_root"), CASES)
+def test_lane_block_equals_the_log_derivatives_of_shape_block(key, role, bits, hw_root) -> None:
     """Relative to each quantity's size (|f| + den for f, den; the norm of g, t for them):
     below the root's error (the Newton root to 2^-(bits + 4): float's scaled root 1e-8,
-    double's 1e-16, the ellipse exact); a wrong formula shows as 1e-3 or more. The room's
-    poses include its centre's neighbourhood (the plain root's clamp, module doc)."""
-    lane, ref = _lane(key, role, bits), _reference(key, role)
+    double's 1e-16; the ellipse and the square roots exact at 50 digits); a wrong formula
+    shows as 1e-3 or more. The room's poses include its centre's neighbourhood (the plain
+    root's clamp, module doc)."""
+    lane, ref = _lane(key, role, bits, hw_root), _reference(key, role)
     rng = random.Random(11)
     mp.mp.dps = 50
     worst, flagged = 0.0, 0
@@ -88,7 +95,13 @@ def test_lane_block_equals_the_log_derivatives_of_shape_block(key, role, bits) -
         else:
             px, py = mp.mpf(rng.uniform(-3, 3)), mp.mpf(rng.uniform(-3, 3))
         vals = (cx, cy, mp.cos(ang), mp.sin(ang), a, b, px, py)
-        got, want = lane(*vals), ref(*vals)
+        want = ref(*vals)
+        try:
+            got = lane(*vals)
+        except ZeroDivisionError:  # 1/(F sigma) at sigma = 0: the room's centre, flagged
+            assert hw_root and (px, py) == (cx, cy)
+            flagged += 1
+            continue
         if abs(want["f"]) < mp.mpf(10) ** -6 * want["den"]:
             continue  # on a boundary: flagged to the exact pass in the lanes
         if "sigma" in got and got["sigma"] < stable_lanes.SIGMA_FLOOR:
@@ -101,19 +114,22 @@ def test_lane_block_equals_the_log_derivatives_of_shape_block(key, role, bits) -
         for n, size in (("f", size_f), ("den", size_f), ("g_x", size_g), ("g_y", size_g),
                         ("t_xx", size_t), ("t_xy", size_t), ("t_yy", size_t)):  # fmt: skip
             worst = max(worst, float(abs(got[n] - want[n]) / size))
-    bound = 1e-40 if key == "ellipse" else (1e-15 if bits == 53 else 1e-6)
+    bound = 1e-40 if key == "ellipse" or hw_root else (1e-15 if bits == 53 else 1e-6)
     assert worst < bound, worst
     if role == "workspace" and (bits, stable_lanes.key_degree(key)) in ROOT_STEPS:
         assert flagged > 0  # the sample reached the flagged ball
 
 
-@pytest.mark.parametrize("key", ["ellipse", "box2", "box4", "box3"])
-@pytest.mark.parametrize("bits", [53, 24])
-def test_the_padding_is_the_factor_1_with_zero_derivatives(key, bits) -> None:
+@pytest.mark.parametrize(
+    ("key", "bits", "hw_root"),
+    [(k, b, False) for k in ("ellipse", "box2", "box4", "box3") for b in (53, 24)]
+    + [("box2", 53, True), ("box4", 53, True)],  # square roots: double plain boxes only
+)
+def test_the_padding_is_the_factor_1_with_zero_derivatives(key, bits, hw_root) -> None:
     """PACKED's padding (J = 0, a b = -1) through lane_columns and the block: f = 1 and
     zero derivatives, exactly."""
     env = {c: p for c, _, p in lane_columns(key, bits)}
-    block = lane_block(key, bits)
+    block = lane_block(key, bits, hw_root)
     # In double (as C computes; float's padding takes the scaled path, whose t = m^2 rt
     # is 0 whatever the root): the plain root's Newton steps end on y = 1, a fixed point.
     mods = [{"root_start": lambda s, p: stable_lanes.root_start_value(float(s), int(p))}, "math"]

@@ -47,17 +47,17 @@ def _packed_unpack(
 
 
 def _split_root(block: stable.Block) -> tuple[stable.Block | None, stable.Block, tuple]:
-    """A box's fast block cut at its inverse root y_r for the lanes: the locals y_r needs
-    (phase 1, a short loop over a chunk of obstacles storing y_r) and the rest (phase 2,
+    """A box's lane block cut at its root y_r (t_r by square roots): the locals the root
+    needs (phase 1, a short loop over a chunk of obstacles storing it) and the rest (phase 2,
     reading the phase-1 values it uses, the third item, from per-chunk arrays), so that
     neither loop's dependency chain outgrows the processor's reordering window. (None,
     block, ()) for an ellipse (no root)."""
-    names = [s.name for s, _ in block.locals]
-    if "y_r" not in names:
+    roots = [s for s, _ in block.locals if s.name in ("y_r", "t_r")]
+    if not roots:
         return None, block, ()
     exprs = dict(block.locals)
     need: set[sp.Symbol] = set()
-    todo = [s for s, _ in block.locals if s.name == "y_r"]
+    todo = roots
     while todo:
         s = todo.pop()
         if s in need:
@@ -156,6 +156,7 @@ def printed_shape_blocks(precision: Precision, keys: tuple[str, ...], workspace:
                 "pad": [0, 0, 1] + [0] * (len(syms) - 3),  # centre 0, c'_00 = 1
                 "lanes1": None,
                 "exports": (),
+                "sqrt_root": None,
                 "soa_width": len(syms),
             }
             continue
@@ -169,7 +170,18 @@ def printed_shape_blocks(precision: Precision, keys: tuple[str, ...], workspace:
         columns = stable_lanes.lane_columns(key, bits)
         soa = {c: f"pk->FIELD_soa[{i}][IDX]" for i, (c, _, _) in enumerate(columns)}
         lanes1, lanes2, exports = _split_root(lane)
+        sqrt_root = None  # the same by square roots, under __NO_MATH_ERRNO__ (stable_lanes)
+        if stable_lanes.has_sqrt_root(key, bits):
+            s1, s2, s_exports = _split_root(stable_lanes.lane_block(key, bits, hw_root=True))
+            assert s1 is not None
+            sqrt_root = {
+                "lanes1": _unpack(s1, soa, real) + print_block(s1, printer, "s", {}, real),
+                "lanes2_unpack": _unpack(s2, soa, real),
+                "lanes2": print_block(s2, printer, "s", lane_targets, real),
+                "exports": s_exports,
+            }
         out["groups"][key] = {
+            "sqrt_root": sqrt_root,
             "p1": print_block(block, printer, "s", s_targets, real),
             "p2": print_block(_no_den(block), printer, "s", s_targets, real),
             "unpack": _packed_unpack(block, printer, src, "obstacle", real),
