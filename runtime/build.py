@@ -33,9 +33,9 @@ STRICT_FLAGS = ("-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror")
 FLOAT_FLAGS = ("-Wdouble-promotion", "-Wfloat-conversion")
 #: For sources that test __NO_MATH_ERRNO__ (the double lanes of boxes of exponent 2 and 4,
 #: derive/stable_lanes.py): sqrt need not set errno, so compilers vectorise it and those
-#: lanes take their roots by it (-25 ns in the bench's mixed world). Not for the others:
-#: it slowed the circle worlds' head by 3-6 % (docs/performance.md). It changes no value
-#: of any other code: sqrt is correctly rounded either way, no argument is negative.
+#: lanes take their roots by it (7-9 % of the bench's mixed world). Not for the others:
+#: it made the circle worlds' step up to 4-7 % slower (docs/performance.md, "Square
+#: roots"). It changes no other value: sqrt is correctly rounded either way.
 MATH_FLAGS = ("-fno-math-errno",)
 
 
