@@ -214,15 +214,28 @@ class _Parser(argparse.ArgumentParser):
     json_output = False
 
     def error(self, message: str):  # type: ignore[override]
+        fix = _vector_hint(message) or f"see {self.prog} --help"
         if self.json_output:
-            doc = {
-                "place": "arguments",
-                "problem": message,
-                "fix": f"see {self.prog} --help",
-                "exit_code": 2,
-            }
+            doc = {"place": "arguments", "problem": message, "fix": fix, "exit_code": 2}
             print(json.dumps({"error": doc}, indent=2))
-        super().error(message)
+        super().error(message + (f"; fix: {fix}" if _vector_hint(message) else ""))
+
+
+def _vector_hint(message: str) -> str | None:
+    """For numbers left over after an option (``--pose 1 -1 0.3``): how to write a vector."""
+    prefix = "unrecognized arguments: "
+    if not message.startswith(prefix):
+        return None
+    try:
+        numbers = [float(t) for t in message[len(prefix) :].split()]
+    except ValueError:
+        return None
+    if not numbers:
+        return None
+    return (
+        "an option that takes a vector takes it as one comma-separated value, without "
+        "spaces (e.g. --pose 1.0,-1.0,0.3)"
+    )
 
 
 def build_parser(argv: Sequence[str] = ()) -> argparse.ArgumentParser:

@@ -6,6 +6,8 @@ Each must give exit 2 and one line naming the flag."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 from conftest import run_cli
 
@@ -79,3 +81,20 @@ def test_usage_errors_under_json_are_a_json_document() -> None:
         assert "Traceback" not in proc.stderr
     proc = run_cli("eval")  # without --json: argparse's text only
     assert proc.returncode == 2 and proc.stdout == ""
+
+
+def test_a_vector_given_with_spaces_gets_the_comma_form_as_its_fix() -> None:
+    """`--pose 1.0 -1.0 0.3` (what a new user types first): argparse takes 1.0 and leaves
+    the rest unrecognised; the error says how to write the vector, in text and in JSON."""
+    import json
+
+    world = str(Path(__file__).parents[1] / "nfgen" / "worlds" / "paper.toml")
+    proc = run_cli("eval", world, "--pose", "1.0", "-1.0", "0.3")
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert "unrecognized arguments: -1.0 0.3; fix: " in proc.stderr
+    assert "one comma-separated value" in proc.stderr and "--pose 1.0,-1.0,0.3" in proc.stderr
+    proc = run_cli("eval", "--pose", "1.0", "-1.0", "0.3", "--json")
+    doc = json.loads(proc.stdout)["error"]
+    assert "comma-separated" in doc["fix"] and doc["exit_code"] == 2
+    proc = run_cli("eval", "--pose", "1,0.5,0", "--bogus")  # not numbers: argparse's own
+    assert "unrecognized arguments: --bogus" in proc.stderr and "fix:" not in proc.stderr

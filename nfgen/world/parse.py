@@ -55,6 +55,18 @@ def _missing_table_fix(table: str) -> str:
     )
 
 
+def _missing_tables_fix(tables: list[str]) -> str:
+    """How to add several missing parameter tables: the paper world's lines, one each."""
+    lines = [_missing_table_fix(t).split("at the top of the file: ", 1)[1] for t in tables]
+    lines = [line.split(" (then ", 1)[0] for line in lines]  # TOML only: pasted as printed
+    then = "\n(then `nfgen tune-kappa FILE --write FILE` certifies kappa)"
+    return (
+        "add them, e.g. the paper's values as these lines at the top of the file:\n  "
+        + "\n  ".join(lines)
+        + (then if "gains" in tables else "")
+    )
+
+
 def _toml_value(v: object) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
@@ -174,10 +186,18 @@ def _build(doc: dict, source: str, name: str) -> World:
             "unknown top-level key (every value belongs in a table)",
             f"remove it or move it into its table; known tables are {known}",
         )
-    for table in _REQUIRED_TABLES:
-        if table not in doc:
-            fix = _missing_table_fix(table)
-            raise WorldError(f"{source}: [{table}]", "required table is missing", fix)
+    missing = [t for t in _REQUIRED_TABLES if t not in doc]
+    if len(missing) == 1 or "workspace" in missing:
+        table = missing[0]
+        raise WorldError(
+            f"{source}: [{table}]", "required table is missing", _missing_table_fix(table)
+        )
+    if missing:  # a new world file without its parameters: every table in one error
+        raise WorldError(
+            f"{source}: " + ", ".join(f"[{t}]" for t in missing),
+            "required tables are missing",
+            _missing_tables_fix(missing),
+        )
 
     def table_of(key: str) -> dict:
         value = doc.get(key, {})
