@@ -21,17 +21,18 @@ written for the fewest operations per lane, with per-obstacle constants moved in
   division): sigma^(-1/p) starts from sigma's exponent bits (:class:`root_start`, within
   3.5 %) and takes ROOT_STEPS Newton steps. A sigma below SIGMA_FLOOR (a pose within
   2^-125 (p = 2), 2^-62 (p = 4) half-axes of the room's centre, where t is C^1 but not
-  C^2) is flagged to the exact pass; the padding's sigma is lifted to 1 by its column
-  o_pi (and F = t - o_one, o_one = 1 + o_pi, keeps its factor 1). Float, and p = 3, 5 .. 8,
-  keep fast_block's scaled variables (U = u / m, sigma in [1, 2]): float's range holds
-  u^(2p) only for |u| < 2^(128 / 2p).
+  C^2), or above SIGMA_CEIL, is flagged to the exact pass; the padding's sigma is lifted
+  to 1 by its column o_pi (and F = t - o_one, o_one = 1 + o_pi, keeps its factor 1).
+  Float, and p = 3, 5 .. 8, keep fast_block's scaled variables (U = u / m, sigma in
+  [1, 2]): float's range holds u^(2p) only for |u| < 2^(128 / 2p).
 
 By square roots: gcc and clang vectorise sqrt only where it need not set errno
 (-fno-math-errno, which nfgen's own builds pass; the compilers then predefine
 __NO_MATH_ERRNO__). Under that macro the plain boxes' lanes take t = sqrt(sigma) (p = 2),
 sqrt(sqrt(sigma)) (p = 4), and 1/sigma, 1/F from one division R = 1/(F sigma): fewer
 operations than the start and Newton's steps, the same outputs to rounding. Without it
-the Newton form is compiled, so a build with the default flags still vectorises.
+(gcc's default, and clang's on glibc) the Newton form is compiled, so such a build still
+vectorises.
 
 tests/test_shape_lanes.py checks every block's outputs against stable_shapes.shape_block's
 log-derivatives at 50 digits.
@@ -64,6 +65,11 @@ BOX_COLUMNS = PACKED + tuple(
 ROOT_STEPS = {(53, 2): 4, (53, 4): 4}
 #: The plain root's least sigma (module doc): sigma^(1/p - 2) stays below 2^1000 for p <= 4.
 SIGMA_FLOOR = 2.0**-500
+#: Its largest: beyond it the square-root form's 1/(F sigma) would overflow to 0 (F sigma ~
+#: sigma^(1 + 1/p) passes 2^1023 above sigma = 2^682 for p = 2, 2^819 for p = 4: 50 m from
+#: a box of half-axes 1e-30 m), silently dropping the factor's terms. Both forms flag
+#: sigma outside [SIGMA_FLOOR, SIGMA_CEIL] to the exact pass (Newton's holds to 2^1000).
+SIGMA_CEIL = 2.0**600
 #: The plain boxes' padding columns: 1, 2 in the padding, 0, 1 for every entry else.
 PAD_COLUMNS = (sp.Symbol("o_pi", real=True), sp.Symbol("o_one", real=True))
 #: root_start's offset mu in K_p = (1 + 1/p)(1023 - mu) 2^52, by a search over mu for the
@@ -265,7 +271,7 @@ def _box(p: int, bits: int, hw_root: bool = False) -> Block:
     )
     named = list(zip(LANE_NAMES, outs, strict=True))
     if _plain(p, bits):
-        named.append(("sigma", sig))  # flagged below SIGMA_FLOOR (module doc)
+        named.append(("sigma", sig))  # flagged outside [SIGMA_FLOOR, SIGMA_CEIL]
     kept, alias = aliased(locs)
     name = f"lane_box{p}_{bits}" + ("_sqrt" if hw_root else "")
     return Block(name, tuple(kept), tuple((n, o.xreplace(alias)) for n, o in named))

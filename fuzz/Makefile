@@ -20,9 +20,12 @@ CLANG ?= clang-14
 SANCC ?= gcc
 WARN = -std=c99 -pedantic -Wall -Wextra -Werror -Wshadow
 FLOATWARN = -Wdouble-promotion -Wfloat-conversion
-# -fno-math-errno as nfgen's host builds: the libFuzzer targets take the boxes' lanes by
-# square roots (derive/stable_lanes.py), the gcc sanitizer builds below the Newton form.
-FUZZFLAGS = -g -O1 -fno-math-errno -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
+# As nfgen's host builds (runtime/build.math_flags): -fno-math-errno where the world's C
+# tests __NO_MATH_ERRNO__ (double boxes of exponent 2, 4), so that the libFuzzer targets
+# take those lanes by square roots (derive/stable_lanes.py); the gcc sanitizer builds
+# below keep the default, the Newton form.
+MATHFLAGS = $(if $(shell grep -l __NO_MATH_ERRNO__ $(GEN)/nf_$(WORLD).c 2>/dev/null),-fno-math-errno,)
+FUZZFLAGS = -g -O1 $(MATHFLAGS) -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
 SANFLAGS = -g -O1 -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=all
 # gcc leaves float-to-int overflow out of -fsanitize=undefined; clang has it in.
 SANFLAGS += $(if $(findstring gcc,$(SANCC)),-fsanitize=float-cast-overflow,)

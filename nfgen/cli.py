@@ -212,29 +212,35 @@ class _Parser(argparse.ArgumentParser):
     as the JSON error document on stdout, as every other error is (scripts read stdout)."""
 
     json_output = False
+    #: The options of the command line given whose value is a comma-separated vector
+    #: (their metavar has a comma, e.g. --pose X,Y,TH), for the hint of _vector_hint.
+    vector_options: tuple[str, ...] = ()
 
     def error(self, message: str):  # type: ignore[override]
-        fix = _vector_hint(message) or f"see {self.prog} --help"
+        hint = _vector_hint(message, self.vector_options)
+        fix = hint or f"see {self.prog} --help"
         if self.json_output:
             doc = {"place": "arguments", "problem": message, "fix": fix, "exit_code": 2}
             print(json.dumps({"error": doc}, indent=2))
-        super().error(message + (f"; fix: {fix}" if _vector_hint(message) else ""))
+        super().error(message + (f"; fix: {hint}" if hint else ""))
 
 
-def _vector_hint(message: str) -> str | None:
-    """For numbers left over after an option (``--pose 1 -1 0.3``): how to write a vector."""
+def _vector_hint(message: str, options: Sequence[str]) -> str | None:
+    """For numbers left over after a vector option (``--pose 1 -1 0.3``, ``--pose 1, -1,
+    0.3``): how to write the vector. None for any other error."""
     prefix = "unrecognized arguments: "
-    if not message.startswith(prefix):
+    if not options or not message.startswith(prefix):
         return None
+    tokens = re.split(r"[,\s]+", message[len(prefix) :].strip())
     try:
-        numbers = [float(t) for t in message[len(prefix) :].split()]
+        numbers = [float(t) for t in tokens if t]
     except ValueError:
         return None
     if not numbers:
         return None
     return (
-        "an option that takes a vector takes it as one comma-separated value, without "
-        "spaces (e.g. --pose 1.0,-1.0,0.3)"
+        f"{options[0]} takes its vector as one comma-separated value, without spaces "
+        f"(e.g. {options[0]} 1.0,-1.0,0.3)"
     )
 
 
@@ -257,6 +263,13 @@ def build_parser(argv: Sequence[str] = ()) -> argparse.ArgumentParser:
             p.set_defaults(handler=cmd.load()(p))
             # its option strings, for as_usage_error (argparse lists them only in _actions)
             p.set_defaults(flags=frozenset(f for a in p._actions for f in a.option_strings))
+            _Parser.vector_options = tuple(
+                f
+                for a in p._actions
+                if a.metavar and "," in str(a.metavar)
+                for f in a.option_strings
+                if f in argv
+            )
     return parser
 
 

@@ -96,5 +96,9 @@ def test_a_vector_given_with_spaces_gets_the_comma_form_as_its_fix() -> None:
     proc = run_cli("eval", "--pose", "1.0", "-1.0", "0.3", "--json")
     doc = json.loads(proc.stdout)["error"]
     assert "comma-separated" in doc["fix"] and doc["exit_code"] == 2
+    proc = run_cli("eval", world, "--pose", "1.0,", "-1.0,", "0.3")  # spaces after commas
+    assert "--pose takes its vector as one comma-separated value" in proc.stderr
     proc = run_cli("eval", "--pose", "1,0.5,0", "--bogus")  # not numbers: argparse's own
     assert "unrecognized arguments: --bogus" in proc.stderr and "fix:" not in proc.stderr
+    proc = run_cli("generate", world, "5")  # a number, but no vector option: no hint
+    assert "unrecognized arguments: 5" in proc.stderr and "fix:" not in proc.stderr

@@ -8,7 +8,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.h.jinja sha256:f71791e02a0fbbd0b38dfbaed1431bba0f3958d2d25bae2dffcc80dd24de0610
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:b27c6c93010dbd2a4f3bc8d617a98ce921c676b5f681f9c1904a333727ec4881
+ *   derivation sha256:d99073c8d54d2a82062056ab70a0ee545f60dceb3167016c4183aa62a4edde48
  */
 #ifndef NF_PAPER_H
 #define NF_PAPER_H

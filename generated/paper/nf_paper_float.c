@@ -5,7 +5,7 @@
  *   nfgen 0.1.0, SymPy 1.14.0
  *   template nf.c.jinja sha256:391a1ad7094936aa5104fea66e1821489c6f49ea559a2df13161257c419c36dd
  *   world file paper.toml (bundled) sha256:29de1bf1fb5f1c9bde7770af97fc07a47cb284f25bf7047d0ca06a075ea73fda
- *   derivation sha256:b27c6c93010dbd2a4f3bc8d617a98ce921c676b5f681f9c1904a333727ec4881
+ *   derivation sha256:d99073c8d54d2a82062056ab70a0ee545f60dceb3167016c4183aa62a4edde48
  *
  * Formulation (docs/numerics.md): one pass over the obstacles keeps the nearest factor
  * aside and folds the others into log-derivative sums and a product rescaled by a power

@@ -37,33 +37,37 @@ def default_world() -> World:
     return parse_world(default_world_bytes(), source="paper.toml (bundled)", name="paper")
 
 
+def _paper_line(table: str) -> str | None:
+    """The paper world's ``table`` as one TOML line (an inline table, valid where pasted:
+    above the first [table]); None for the workspace (geometry is the user's)."""
+    paper = tomllib.loads(default_world_bytes().decode()).get(table)
+    if table == "workspace" or not isinstance(paper, dict):
+        return None
+    values = ", ".join(f"{k} = {_toml_value(v)}" for k, v in paper.items())
+    return f"{table} = {{ {values} }}"
+
+
+_TUNE = "(then `nfgen tune-kappa FILE --write FILE` certifies kappa)"
+
+
 def _missing_table_fix(table: str) -> str:
     """How to add a missing table: the paper world's values where it has them (ready to
     paste; kappa then wants `nfgen tune-kappa` for the new world), else its keys."""
-    paper = tomllib.loads(default_world_bytes().decode()).get(table)
-    if table == "workspace" or not isinstance(paper, dict):
+    line = _paper_line(table)
+    if line is None:
         return f"add a [{table}] table with keys {', '.join(_SCHEMA[table])}"
-    # One TOML line (an inline table), valid where pasted: above the first [table].
-    values = ", ".join(f"{k} = {_toml_value(v)}" for k, v in paper.items())
     whose = "the MTracker's (the paper's robot)" if table == "robot" else "the paper's"
-    then = (
-        " (then `nfgen tune-kappa FILE --write FILE` certifies kappa)" if table == "gains" else ""
-    )
-    return (
-        f"add a [{table}] table, e.g. {whose} as this line at the top of the file: "
-        f"{table} = {{ {values} }}{then}"
-    )
+    then = f" {_TUNE}" if table == "gains" else ""
+    return f"add a [{table}] table, e.g. {whose} as this line at the top of the file: {line}{then}"
 
 
 def _missing_tables_fix(tables: list[str]) -> str:
     """How to add several missing parameter tables: the paper world's lines, one each."""
-    lines = [_missing_table_fix(t).split("at the top of the file: ", 1)[1] for t in tables]
-    lines = [line.split(" (then ", 1)[0] for line in lines]  # TOML only: pasted as printed
-    then = "\n(then `nfgen tune-kappa FILE --write FILE` certifies kappa)"
+    lines = [_paper_line(t) or f"[{t}] with keys {', '.join(_SCHEMA[t])}" for t in tables]
     return (
         "add them, e.g. the paper's values as these lines at the top of the file:\n  "
         + "\n  ".join(lines)
-        + (then if "gains" in tables else "")
+        + (f"\n{_TUNE}" if "gains" in tables else "")
     )
 
 

@@ -194,6 +194,7 @@ def printed_shape_blocks(precision: Precision, keys: tuple[str, ...], workspace:
             "sigma_floor": stable_lanes.SIGMA_FLOOR
             if any(n == "sigma" for n, _ in lane.outputs)
             else None,
+            "sigma_ceil": stable_lanes.SIGMA_CEIL,
             "columns": [t for _, t, _ in columns],
             "pad": [v for _, _, v in columns],
             "pack": _pack_lines(

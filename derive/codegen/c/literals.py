@@ -10,12 +10,28 @@ Precision = Literal["double", "float"]
 
 
 def to_float32(v: float) -> float:
-    return struct.unpack("f", struct.pack("f", v))[0]
+    """``v`` rounded to float32 as C's conversion does: beyond float's range, +-inf."""
+    try:
+        return struct.unpack("f", struct.pack("f", v))[0]
+    except OverflowError:  # struct refuses exactly where the conversion gives inf
+        return math.copysign(math.inf, v)
+
+
+def _infinity(value: float, suffix: str) -> str:
+    # math.h's INFINITY is a float constant expression; a double context widens it exactly.
+    return (
+        ("-INFINITY" if value < 0 else "INFINITY")
+        if suffix == "f"
+        else ("-(double)INFINITY" if value < 0 else "(double)INFINITY")
+    )
 
 
 def float32_literal(value: float) -> str:
-    """The shortest decimal that reads back as the float32 nearest ``value``, with ``f``."""
+    """The shortest decimal that reads back as the float32 nearest ``value``, with ``f``
+    (INFINITY where it is beyond float's range: a packed column of an extreme world)."""
     target = to_float32(value)
+    if math.isinf(target):
+        return _infinity(target, "f")
     if target == 0.0:  # int() would drop the sign of -0.0 (pack's -s/b at s = 0 keeps it)
         return "-0.0f" if math.copysign(1.0, target) < 0 else "0.0f"
     if target == int(target) and abs(target) < 2.0**24:
@@ -31,8 +47,10 @@ def float32_literal(value: float) -> str:
 
 def double_literal(value: float) -> str:
     """``repr`` of the double: the shortest decimal that reads back exactly."""
+    if math.isinf(value):
+        return _infinity(value, "")
     text = repr(float(value))
-    return text if ("." in text or "e" in text or "inf" in text) else text + ".0"
+    return text if ("." in text or "e" in text) else text + ".0"
 
 
 def literal(precision: Precision, value: float) -> str:
