@@ -46,3 +46,24 @@ def test_the_yard_world_reverses_them_for_seconds(start) -> None:
     assert big.size >= 50, big.size  # 71 in the doc
     v = np.asarray(log["v"])
     assert np.sum(np.sign(v[big]) != np.sign(v[big + 1])) >= 0.9 * big.size  # 68 of 71
+
+
+FLAT_LAB = Path(__file__).parent / "data" / "flat_lab.toml"
+
+
+def test_in_a_flat_region_the_new_algorithm_chatters_in_place_at_100_hz() -> None:
+    """docs/experiments.md, "Chattering in place": from (3, 1.5, 3) in the flat lab the
+    robot ends at (2.19, 0.99) with v changing sign at every period of the last 12 s and
+    the wheels saturated, |grad V| ~ 1.4e-3 (the gain gamma ~ 360 there); a 1 kHz loop
+    converges from the same start."""
+    world = load_world(FLAT_LAB)
+    log = simulate(world, (3.0, 1.5, 3.0), duration=60.0).log
+    last = slice(int(0.8 * len(log["t"])), None)
+    v = np.asarray(log["v"])[last]
+    assert np.mean(np.sign(v[1:]) != np.sign(v[:-1])) > 0.95  # 1.00 in the doc
+    assert np.median(np.abs(v)) > 0.2  # m/s, held for 10 ms each way
+    x, y = np.asarray(log["x"])[last], np.asarray(log["y"])[last]
+    assert np.ptp(x) < 0.01 and np.ptp(y) < 0.01 and abs(x[-1] - 2.19) < 0.02
+    assert 5e-4 < log["grad_norm"][-1] < 5e-3
+    fast = simulate(world, (3.0, 1.5, 3.0), duration=60.0, rate=1000)
+    assert fast.summary()["converged"]
