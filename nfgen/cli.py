@@ -250,6 +250,7 @@ def build_parser(argv: Sequence[str] = ()) -> argparse.ArgumentParser:
     from nfgen.commands import COMMANDS
 
     _Parser.json_output = "--json" in argv
+    _Parser.vector_options = ()  # set below for the command named in argv
     parser = _Parser(
         prog="nfgen",
         description="Navigation-function control of differential-drive robots: derive, verify, "
