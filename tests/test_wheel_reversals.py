@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from nfgen.api import load_world, simulate
+from nfgen.world import default_world
 
 EXP1 = (-2.0, -0.48, 1.5)
 YARD = Path(__file__).parent / "data" / "yard.toml"
@@ -67,3 +68,28 @@ def test_in_a_flat_region_the_new_algorithm_chatters_in_place_at_100_hz() -> Non
     assert 5e-4 < log["grad_norm"][-1] < 5e-3
     fast = simulate(world, (3.0, 1.5, 3.0), duration=60.0, rate=1000)
     assert fast.summary()["converged"]
+
+
+def test_simulate_says_when_a_run_ends_chattering_in_place() -> None:
+    """experiments.summary.chattering: the flat lab's run above, in text and JSON
+    (`chattering`); not for the 1 kHz run, not for the paper's experiment 1 (its wheel
+    reversals are in the approach, and it converges)."""
+    import json
+
+    from conftest import run_cli
+
+    from nfgen.experiments.summary import chattering
+
+    world = load_world(FLAT_LAB)
+    c = chattering(world, simulate(world, (3.0, 1.5, 3.0), duration=60.0))
+    assert c is not None and c["sign_change_share"] > 0.95 and c["travel"] < 0.005, c
+    assert c["rate"] == 100.0 and 5e-4 < c["grad_norm"] < 5e-3
+    assert chattering(world, simulate(world, (3.0, 1.5, 3.0), duration=60.0, rate=1000)) is None
+    assert chattering(default_world(), simulate(None, EXP1)) is None
+    args = ("simulate", str(FLAT_LAB), "--start", "3,1.5,3", "--duration", "60")
+    proc = run_cli(*args)
+    assert proc.returncode == 0, proc.stderr
+    assert "WARNING: the robot ends chattering in place" in proc.stdout
+    assert "compare --rate 1000" in proc.stdout
+    doc = json.loads(run_cli(*args, "--json").stdout)
+    assert doc["chattering"]["sign_change_share"] == c["sign_change_share"]

@@ -77,6 +77,23 @@ def escape_blocked_lines(summary: dict, indent: str = "") -> list[str]:
     ]
 
 
+def chattering_lines(summary: dict, indent: str = "") -> list[str]:
+    """A line when the run ends chattering in place (experiments.summary.chattering)."""
+    c = summary.get("chattering")
+    if not c:
+        return []
+    return [
+        f"{indent}WARNING: the robot ends chattering in place: over the last "
+        f"{c['window_s']:g} s its forward speed changed sign at "
+        f"{100 * c['sign_change_share']:.0f} % of the control periods (median |v| "
+        f"{c['median_speed']:.3g} m/s) while it moved "
+        f"{1000 * c['travel']:.1f} mm, ||grad V|| = {c['grad_norm']:.2g}: where V is this "
+        f"flat the new law's gain is high and a {c['rate']:g} Hz loop overshoots "
+        '(docs/experiments.md, "Chattering in place"); compare --rate 1000 or '
+        "--algorithm reference"
+    ]
+
+
 def summary_lines(summary: dict, eps_s: float | None) -> list[str]:
     rows = []
     for key, label, unit in SUMMARY_ROWS:
@@ -186,6 +203,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     lines = [f"world {world.name}, algorithm {args.algorithm}, start {fmt_pose(start)}"]
     lines += summary_lines(summary, used)
     lines += controller_error_lines(summary) + escape_blocked_lines(summary)
+    lines += chattering_lines(summary)
     if plot_dir is not None:
         from nfgen.experiments.plots import run_figure
 
@@ -257,7 +275,13 @@ def _expand_range(token: str) -> list[str]:
 def run_experiment_cmd(args: argparse.Namespace) -> int:
     from nfgen.commands.output import progress_bar
     from nfgen.experiments.experiments import EXPERIMENTS, experiment_start, run_experiment
-    from nfgen.experiments.summary import clearances, eps_s_used, escape_blocked, is_paper_world
+    from nfgen.experiments.summary import (
+        chattering,
+        clearances,
+        eps_s_used,
+        escape_blocked,
+        is_paper_world,
+    )
 
     # The world file may come before or after the numbers ("nfgen experiment 1 2" parses
     # "1" as the world, "nfgen experiment 1 my.toml" puts the file among the numbers).
@@ -303,6 +327,7 @@ def run_experiment_cmd(args: argparse.Namespace) -> int:
         used = eps_s_used(world, exp.options)
         ours["eps_s"] = used
         ours["escape_blocked"] = escape_blocked(world, res, used)
+        ours["chattering"] = chattering(world, res)
         # "paper" stays in the JSON (a public key), null where the paper's figures do not
         # apply: another world, or another start (--start, experiments 1 and 2).
         applies = paper_world and (start is None or exp.start == "saddle")
@@ -326,6 +351,7 @@ def run_experiment_cmd(args: argparse.Namespace) -> int:
             f"  never outside the free space {'yes' if ours['min_clearance'] > 0 else 'NO'}"
         )
         lines += controller_error_lines(ours, "  ") + escape_blocked_lines(ours, "  ")
+        lines += chattering_lines(ours, "  ")
         if plot_dir is not None:
             from nfgen.experiments.plots import run_figure
 

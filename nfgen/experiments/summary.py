@@ -63,13 +63,53 @@ def escape_blocked(world: World, result: SimResult, eps_s: float | None) -> dict
     return None
 
 
+#: chattering(): the end of a run it looks at [s], the share of its control periods at
+#: which v must change sign, and how little the robot may move in it [m].
+CHATTER_WINDOW_S = 1.0
+CHATTER_SHARE = 0.5
+CHATTER_TRAVEL_M = 0.01
+
+
+def chattering(world: World, result: SimResult) -> dict | None:
+    """Whether the run ends chattering in place (docs/experiments.md, "Chattering in
+    place"): away from the goal, and over its last CHATTER_WINDOW_S the forward speed v
+    changed sign at more than CHATTER_SHARE of the control periods while the robot moved
+    less than CHATTER_TRAVEL_M. None otherwise."""
+    log = result.log
+    t = np.asarray(log["t"])
+    if t.size < 3:
+        return None
+    q_end = np.array([log["x"][-1], log["y"][-1], log["theta"][-1]]) - np.asarray(world.goal)
+    if float(np.linalg.norm(q_end)) < CONVERGENCE_TOLERANCE["t_converge"]:
+        return None
+    end = t >= t[-1] - CHATTER_WINDOW_S
+    v = np.asarray(log["v"])[end]
+    if v.size < 3:
+        return None
+    share = float(np.mean(np.sign(v[1:]) != np.sign(v[:-1])))
+    x, y = np.asarray(log["x"])[end], np.asarray(log["y"])[end]
+    travel = float(np.hypot(np.ptp(x), np.ptp(y)))
+    if share <= CHATTER_SHARE or travel >= CHATTER_TRAVEL_M:
+        return None
+    return {
+        "window_s": CHATTER_WINDOW_S,
+        "sign_change_share": share,
+        "median_speed": float(np.median(np.abs(v))),
+        "travel": travel,
+        "grad_norm": float(log["grad_norm"][-1]),
+        "rate": float(result.options.rate),
+    }
+
+
 def run_summary(world: World, result: SimResult, eps_s: float | None = None) -> dict:
     """SimResult.summary() with the clearances split, the tolerances stated and, with the
-    run's eps_s, whether the clearance guard kept an escape from starting at its end."""
+    run's eps_s, whether the clearance guard kept an escape from starting at its end, and
+    whether the run ends chattering in place."""
     out = result.summary()
     out |= clearances(world, result.log["x"], result.log["y"])
     out["convergence_tolerance"] = dict(CONVERGENCE_TOLERANCE)
     out["escape_blocked"] = escape_blocked(world, result, eps_s)
+    out["chattering"] = chattering(world, result)
     return out
 
 
